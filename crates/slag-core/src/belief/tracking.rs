@@ -1,0 +1,186 @@
+//! The tracking model a filter uses: a likelihood and the world's motion.
+
+use nalgebra::{DMatrix, DVector};
+
+use crate::error::{Error, Result, check_finite, check_len};
+use crate::model::{Dynamics, Observation, StateLayout, validate_covariance};
+
+/// One executed action, as the filter sees it: where the robot was, what it
+/// did, and where it is now (known parts of the state).
+#[derive(Clone, Copy, Debug)]
+pub struct Transition<'a> {
+    /// The known state before the action.
+    pub known_before: &'a [f64],
+    /// The action taken.
+    pub action: &'a [f64],
+    /// The known state after the action (the one the measurement is taken at).
+    pub known_after: &'a [f64],
+}
+
+/// What a filter needs to know of the world: how likely a measurement is in
+/// a given state, and how an action moves the uncertain part.
+///
+/// The tracking model may be richer than the planning model (the box
+/// scenario tracks with the full scan but plans with a single ray).
+///
+/// # Example
+///
+/// ```
+/// use nalgebra::{DVector, dvector};
+/// use slag_core::belief::TrackingModel;
+/// use slag_core::model::StateLayout;
+///
+/// /// Range to a wall at uncertain position w from a sensor at known position q.
+/// struct Wall;
+/// impl TrackingModel for Wall {
+///     fn layout(&self) -> StateLayout { StateLayout::new(1, 1) }
+///     fn expected_observation(&self, known: &[f64], w: &[f64]) -> slag_core::Result<DVector<f64>> {
+///         Ok(dvector![w[0] - known[0]])
+///     }
+///     fn log_likelihood(&self, known: &[f64], w: &[f64], z: &[f64]) -> slag_core::Result<f64> {
+///         let r = z[0] - (w[0] - known[0]);
+///         Ok(-0.5 * r * r / 1e-4)
+///     }
+/// }
+/// assert!(Wall.log_likelihood(&[0.0], &[1.0], &[1.0]).unwrap() == 0.0);
+/// ```
+pub trait TrackingModel {
+    /// The state layout (the filter's belief is over the uncertain part).
+    fn layout(&self) -> StateLayout;
+
+    /// The noise-free observation at `(known, uncertain)`.
+    fn expected_observation(&self, known: &[f64], uncertain: &[f64]) -> Result<DVector<f64>>;
+
+    /// `log p(z | known, uncertain)` up to an additive constant shared by all
+    /// states.
+    fn log_likelihood(&self, known: &[f64], uncertain: &[f64], z: &[f64]) -> Result<f64>;
+
+    /// `log p(z | known, states[i])` for a batch of uncertain states stored
+    /// row-major in `states` (`out.len()` rows of `layout().uncertain`
+    /// values). Override when a vectorised form is much faster; the default
+    /// calls [`TrackingModel::log_likelihood`] per state.
+    fn log_likelihood_batch(
+        &self,
+        known: &[f64],
+        states: &[f64],
+        z: &[f64],
+        out: &mut [f64],
+    ) -> Result<()> {
+        let d = self.layout().uncertain;
+        for (row, o) in states.chunks_exact(d).zip(out.iter_mut()) {
+            *o = self.log_likelihood(known, row, z)?;
+        }
+        Ok(())
+    }
+
+    /// Moves the uncertain state `uncertain` by the action in `transition`,
+    /// writing the result into `out`. Returns `false` (and leaves `out`
+    /// untouched) when the world is static under this action, so filters can
+    /// skip the process update. Default: a static world.
+    fn propagate(
+        &self,
+        _transition: &Transition<'_>,
+        _uncertain: &[f64],
+        _out: &mut [f64],
+    ) -> Result<bool> {
+        Ok(false)
+    }
+
+    /// Standard deviation of the process noise per uncertain component
+    /// (added after [`TrackingModel::propagate`] when the world moved), or
+    /// `None` for none. Default: `None`.
+    fn process_noise_std(&self) -> Option<Vec<f64>> {
+        None
+    }
+}
+
+/// A [`TrackingModel`] built from planning models: the likelihood is the
+/// Gaussian `N(z; h(x), Q)` of an [`Observation`], and the world moves as the
+/// uncertain part of a [`Dynamics`] says.
+#[derive(Clone, Debug)]
+pub struct GaussianTracking<D, O> {
+    dynamics: D,
+    observation: O,
+    layout: StateLayout,
+    /// Cholesky factor `L` of `Q = L Lᵀ`.
+    q_chol: DMatrix<f64>,
+    static_world: bool,
+}
+
+impl<D: Dynamics, O: Observation> GaussianTracking<D, O> {
+    /// Builds the model, checking that `Q` is positive definite. With
+    /// `static_world = true` the process update is skipped (the uncertain
+    /// part never moves, as in the step-edge domain).
+    pub fn new(dynamics: D, observation: O, static_world: bool) -> Result<Self> {
+        let p = observation.observation_dim();
+        let q = observation.noise_covariance();
+        validate_covariance("observation noise covariance Q", &q, p)?;
+        let q_chol = q
+            .cholesky()
+            .ok_or_else(|| Error::NotPositiveDefinite {
+                what: "observation noise covariance Q".into(),
+            })?
+            .l();
+        let layout = dynamics.layout();
+        Ok(Self {
+            dynamics,
+            observation,
+            layout,
+            q_chol,
+            static_world,
+        })
+    }
+
+    /// The planning dynamics.
+    pub fn dynamics(&self) -> &D {
+        &self.dynamics
+    }
+
+    /// The planning observation.
+    pub fn observation(&self) -> &O {
+        &self.observation
+    }
+}
+
+impl<D: Dynamics, O: Observation> TrackingModel for GaussianTracking<D, O> {
+    fn layout(&self) -> StateLayout {
+        self.layout
+    }
+
+    fn expected_observation(&self, known: &[f64], uncertain: &[f64]) -> Result<DVector<f64>> {
+        let x = self.layout.join(known, uncertain)?;
+        crate::model::checked_observe(&self.observation, &x)
+    }
+
+    fn log_likelihood(&self, known: &[f64], uncertain: &[f64], z: &[f64]) -> Result<f64> {
+        let p = self.observation.observation_dim();
+        check_len("measurement z", p, z.len())?;
+        check_finite("measurement z", z)?;
+        let expected = self.expected_observation(known, uncertain)?;
+        let residual = DVector::from_column_slice(z) - expected;
+        let whitened = self
+            .q_chol
+            .solve_lower_triangular(&residual)
+            .ok_or_else(|| Error::NotPositiveDefinite {
+                what: "observation noise covariance Q".into(),
+            })?;
+        Ok(-0.5 * whitened.norm_squared())
+    }
+
+    fn propagate(
+        &self,
+        transition: &Transition<'_>,
+        uncertain: &[f64],
+        out: &mut [f64],
+    ) -> Result<bool> {
+        if self.static_world {
+            return Ok(false);
+        }
+        let x = self.layout.join(transition.known_before, uncertain)?;
+        let u = DVector::from_column_slice(transition.action);
+        check_len("action", self.dynamics.action_dim(), u.len())?;
+        let next = crate::model::checked_step(&self.dynamics, &x, &u)?;
+        out.copy_from_slice(self.layout.uncertain_part(next.as_slice()));
+        Ok(true)
+    }
+}

@@ -1,0 +1,21 @@
+//! The user's models: process dynamics, observation, goal, and the state layout they share.
+//!
+//! In belief-space planning part of the state is known exactly (the robot's
+//! own configuration) and part is uncertain (the world's). [`StateLayout`]
+//! names the split: a state vector is `x = (known, uncertain)`, known part
+//! first. The planning models ([`Dynamics`], [`Observation`], [`Goal`]) act
+//! on the whole state; beliefs are over the uncertain part only.
+
+mod dynamics;
+mod finite_difference;
+mod goal;
+mod layout;
+mod observation;
+
+pub use dynamics::{ActionBounds, Dynamics};
+pub(crate) use dynamics::{checked_jacobians, checked_step};
+pub(crate) use observation::{checked_observation_jacobian, checked_observe};
+pub use finite_difference::finite_difference_jacobian;
+pub use goal::Goal;
+pub use layout::StateLayout;
+pub use observation::{Observation, validate_covariance};
