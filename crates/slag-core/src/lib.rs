@@ -15,8 +15,10 @@
 #![warn(missing_docs)]
 
 pub mod belief;
+pub mod domains;
 pub mod error;
 pub mod model;
 pub mod nlp;
+pub mod planner;
 
 pub use error::{Error, Result};

@@ -102,8 +102,10 @@ pub trait Dynamics {
         x: &DVector<f64>,
         u: &DVector<f64>,
     ) -> Result<(DMatrix<f64>, DMatrix<f64>)> {
-        let a = finite_difference_jacobian("dynamics Jacobian ∂f/∂x", x, |xp| self.step(xp, u))?;
-        let b = finite_difference_jacobian("dynamics Jacobian ∂f/∂u", u, |up| self.step(x, up))?;
+        let a =
+            finite_difference_jacobian("dynamics Jacobian ∂f/∂x", x, |xp| self.step(xp, u))?;
+        let b =
+            finite_difference_jacobian("dynamics Jacobian ∂f/∂u", u, |up| self.step(x, up))?;
         Ok((a, b))
     }
 
@@ -137,10 +139,18 @@ pub(crate) fn checked_jacobians<D: Dynamics + ?Sized>(
     let m = dynamics.action_dim();
     let (a, b) = dynamics.jacobians(x, u)?;
     if a.shape() != (n, n) {
-        return Err(Error::dimension("dynamics Jacobian ∂f/∂x (n × n entries)", n * n, a.len()));
+        return Err(Error::dimension(
+            "dynamics Jacobian ∂f/∂x (n × n entries)",
+            n * n,
+            a.len(),
+        ));
     }
     if b.shape() != (n, m) {
-        return Err(Error::dimension("dynamics Jacobian ∂f/∂u (n × m entries)", n * m, b.len()));
+        return Err(Error::dimension(
+            "dynamics Jacobian ∂f/∂u (n × m entries)",
+            n * m,
+            b.len(),
+        ));
     }
     crate::error::check_finite("dynamics Jacobian ∂f/∂x", a.as_slice())?;
     crate::error::check_finite("dynamics Jacobian ∂f/∂u", b.as_slice())?;

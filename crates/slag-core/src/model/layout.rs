@@ -30,7 +30,11 @@ impl StateLayout {
     /// Joins a known and an uncertain part into a state, checking lengths.
     pub fn join(&self, known: &[f64], uncertain: &[f64]) -> Result<DVector<f64>> {
         check_len("known part of the state", self.known, known.len())?;
-        check_len("uncertain part of the state", self.uncertain, uncertain.len())?;
+        check_len(
+            "uncertain part of the state",
+            self.uncertain,
+            uncertain.len(),
+        )?;
         Ok(DVector::from_iterator(
             self.dim(),
             known.iter().chain(uncertain).copied(),

@@ -14,8 +14,8 @@ mod observation;
 
 pub use dynamics::{ActionBounds, Dynamics};
 pub(crate) use dynamics::{checked_jacobians, checked_step};
-pub(crate) use observation::{checked_observation_jacobian, checked_observe};
 pub use finite_difference::finite_difference_jacobian;
 pub use goal::Goal;
 pub use layout::StateLayout;
 pub use observation::{Observation, validate_covariance};
+pub(crate) use observation::{checked_observation_jacobian, checked_observe};

@@ -43,6 +43,33 @@ pub trait Observation {
         finite_difference_jacobian("observation Jacobian H(x)", x, |xp| self.observe(xp))
     }
 
+    /// The derivatives `∂H/∂x_j` for `j = 0..n` (each `p × n`), used for the
+    /// exact gradient of the cost's `Γ` term. Default: central differences of
+    /// [`Observation::jacobian`] with a step of `ε^¼ · max(1, |x_j|)`, which
+    /// suits a Jacobian that is itself a finite difference.
+    fn jacobian_derivatives(&self, x: &DVector<f64>) -> Result<Vec<DMatrix<f64>>> {
+        let step_scale = f64::EPSILON.powf(0.25);
+        let mut xp = x.clone();
+        let mut out = Vec::with_capacity(x.len());
+        for j in 0..x.len() {
+            let h = step_scale * x[j].abs().max(1.0);
+            xp[j] = x[j] + h;
+            let jp = self.jacobian(&xp)?;
+            xp[j] = x[j] - h;
+            let jm = self.jacobian(&xp)?;
+            xp[j] = x[j];
+            if jp.shape() != jm.shape() {
+                return Err(Error::dimension(
+                    "observation Jacobian H(x) (entries)",
+                    jp.len(),
+                    jm.len(),
+                ));
+            }
+            out.push((jp - jm) / (2.0 * h));
+        }
+        Ok(out)
+    }
+
     /// The noise covariance `Q` (`p × p`, symmetric positive definite).
     fn noise_covariance(&self) -> DMatrix<f64>;
 }
@@ -50,7 +77,11 @@ pub trait Observation {
 /// Checks that `q` is a finite, symmetric, positive-definite `p × p` matrix.
 pub fn validate_covariance(what: &str, q: &DMatrix<f64>, p: usize) -> Result<()> {
     if q.shape() != (p, p) {
-        return Err(Error::dimension(format!("{what} (p × p entries)"), p * p, q.len()));
+        return Err(Error::dimension(
+            format!("{what} (p × p entries)"),
+            p * p,
+            q.len(),
+        ));
     }
     check_finite(what, q.as_slice())?;
     let scale = q.amax().max(f64::MIN_POSITIVE);

@@ -1,0 +1,245 @@
+//! The re-planning controller (ALGORITHM.md §7, the paper's Algorithm 1).
+
+use nalgebra::DVector;
+use rand::RngCore;
+use serde::{Deserialize, Serialize};
+
+use crate::belief::{BayesFilter, Belief, Transition};
+use crate::error::{Error, Result, check_finite, check_len};
+use crate::model::{Dynamics, Goal, Observation};
+use crate::planner::create::{Planner, goal_probability};
+use crate::planner::world::{Observer, PlanEnd, UpdateEvent, World};
+use crate::planner::{ControllerSettings, DivergenceTest};
+
+/// Why the controller stopped.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Termination {
+    /// `Θ(b, r, x_g) ≥ ω`: the belief is confident the goal is reached.
+    GoalReached,
+    /// The filter-update limit was reached first.
+    UpdateLimit,
+    /// The plan limit was reached first.
+    PlanLimit,
+}
+
+/// What a controller run did.
+#[derive(Clone, Debug)]
+pub struct RunSummary<B> {
+    /// Why it stopped.
+    pub termination: Termination,
+    /// Filter updates made.
+    pub updates: usize,
+    /// Plans made.
+    pub plans: usize,
+    /// How each plan's execution ended.
+    pub plan_ends: Vec<PlanEnd>,
+    /// `Θ(b, r, x_g)` at the end.
+    pub goal_probability: f64,
+    /// The final belief.
+    pub belief: B,
+}
+
+/// Algorithm 1 over a [`Planner`]'s models.
+pub struct Controller<'a, D: ?Sized, O: ?Sized, G: ?Sized, F> {
+    planner: Planner<'a, D, O, G, F>,
+    settings: ControllerSettings,
+}
+
+impl<'a, D, O, G, F> Controller<'a, D, O, G, F>
+where
+    D: Dynamics + ?Sized,
+    O: Observation + ?Sized,
+    G: Goal + ?Sized,
+    F: BayesFilter,
+{
+    /// A controller over these models; validates the settings.
+    pub fn new(
+        dynamics: &'a D,
+        observation: &'a O,
+        goal: &'a G,
+        filter: &'a F,
+        settings: ControllerSettings,
+    ) -> Result<Self> {
+        settings.validate()?;
+        let planner = Planner::new(
+            dynamics,
+            observation,
+            goal,
+            filter,
+            settings.planner.clone(),
+        )?;
+        Ok(Self { planner, settings })
+    }
+
+    /// The planner.
+    pub fn planner(&self) -> &Planner<'a, D, O, G, F> {
+        &self.planner
+    }
+
+    /// The settings.
+    pub fn settings(&self) -> &ControllerSettings {
+        &self.settings
+    }
+
+    fn theta(&self, belief: &F::Belief, known: &[f64]) -> Result<f64> {
+        goal_probability(
+            belief,
+            self.planner.goal,
+            self.planner.dynamics.layout(),
+            known,
+            self.settings.goal_radius,
+        )
+    }
+
+    /// Runs Algorithm 1 from `belief` until `Θ(b, r, x_g) ≥ ω` or a limit:
+    /// plan, execute with a filter update per measurement, re-plan when the
+    /// belief diverges from the plan's (once the executed part has gained
+    /// information, `J < 1 − ρ`) or the plan runs out. As in the paper, `Θ`
+    /// is tested between plans, not during one: a goal-directed plan runs to
+    /// its end, which puts the robot on the hypothesis's goal rather than on
+    /// the edge of the goal ball (measured on step-edge: stopping mid-plan
+    /// ends trials ≈ r from the goal). `rng` draws the
+    /// samples; the run is a pure function of its inputs and `rng`'s state.
+    pub fn run<W: World + ?Sized>(
+        &self,
+        mut belief: F::Belief,
+        world: &mut W,
+        observer: &mut dyn Observer<F::Belief>,
+        rng: &mut dyn RngCore,
+    ) -> Result<RunSummary<F::Belief>> {
+        let layout = self.planner.dynamics.layout();
+        let s = &self.settings;
+        let with_kl = matches!(s.divergence, DivergenceTest::KlDivergence { .. });
+        let mut known = world.known_state();
+        check_len("world known state", layout.known, known.len())?;
+        let mut theta = self.theta(&belief, known.as_slice())?;
+        let mut updates = 0;
+        let mut plan_ends = Vec::new();
+        let mut warm: Option<Vec<DVector<f64>>> = None;
+        let termination = loop {
+            if theta >= s.goal_probability {
+                break Termination::GoalReached;
+            }
+            if updates >= s.max_updates {
+                break Termination::UpdateLimit;
+            }
+            if plan_ends.len() >= s.max_plans {
+                break Termination::PlanLimit;
+            }
+            let index = plan_ends.len();
+            let samples = self.planner.draw_samples(&belief, known.as_slice(), rng)?;
+            let plan = self.planner.create_plan(
+                &belief,
+                samples,
+                warm.as_deref(),
+                s.goal_radius,
+                s.goal_probability,
+                with_kl,
+            )?;
+            observer.on_plan(index, &plan);
+            let actions = plan.actions().to_vec();
+            let confusion = &plan.chosen_solve().evaluation.confusion;
+            let mut end = PlanEnd::Completed;
+            let mut executed = 0;
+            'plan: for (t, u) in actions.iter().enumerate() {
+                let measurements = world.execute(u)?;
+                if measurements.is_empty() {
+                    return Err(Error::model(
+                        "world",
+                        "execute returned no measurement for an action",
+                    ));
+                }
+                executed = t + 1;
+                for measurement in &measurements {
+                    check_len(
+                        "measurement known state",
+                        layout.known,
+                        measurement.known.len(),
+                    )?;
+                    check_finite("measurement", measurement.z.as_slice())?;
+                    let transition = Transition {
+                        known_before: known.as_slice(),
+                        action: u.as_slice(),
+                        known_after: measurement.known.as_slice(),
+                    };
+                    self.planner.filter.update(
+                        &mut belief,
+                        &transition,
+                        measurement.z.as_slice(),
+                    )?;
+                    known = measurement.known.clone();
+                    updates += 1;
+                    theta = self.theta(&belief, known.as_slice())?;
+                    observer.on_update(&UpdateEvent {
+                        update: updates,
+                        plan: index,
+                        step: t,
+                        action: u,
+                        measurement,
+                        belief: &belief,
+                        goal_probability: theta,
+                    });
+                    if updates >= s.max_updates {
+                        end = PlanEnd::UpdateLimit;
+                        break 'plan;
+                    }
+                    let informed =
+                        confusion.get(t + 1).copied().unwrap_or(1.0) < 1.0 - s.min_information;
+                    if informed
+                        && self.diverged(
+                            &belief,
+                            &plan.hypothesis,
+                            plan.nominal_beliefs.as_deref(),
+                            t + 1,
+                        )?
+                    {
+                        end = PlanEnd::Diverged;
+                        break 'plan;
+                    }
+                }
+            }
+            observer.on_plan_end(index, end, executed);
+            plan_ends.push(end);
+            // Warm-start the next goal-directed solve with what is left of
+            // this plan, padded with zero motion.
+            let mut rest: Vec<DVector<f64>> = actions.iter().skip(executed).cloned().collect();
+            rest.resize(
+                actions.len(),
+                DVector::zeros(self.planner.dynamics.action_dim()),
+            );
+            warm = Some(rest);
+        };
+        Ok(RunSummary {
+            termination,
+            updates,
+            plans: plan_ends.len(),
+            plan_ends,
+            goal_probability: theta,
+            belief,
+        })
+    }
+
+    fn diverged(
+        &self,
+        belief: &F::Belief,
+        hypothesis: &DVector<f64>,
+        nominal: Option<&[F::Belief]>,
+        knot: usize,
+    ) -> Result<bool> {
+        match self.settings.divergence {
+            DivergenceTest::HypothesisRatio { threshold } => {
+                Ok(belief.hypothesis_ratio(hypothesis.as_slice()) < threshold)
+            }
+            DivergenceTest::KlDivergence { threshold } => {
+                let nominal = nominal.ok_or_else(|| {
+                    Error::invalid("divergence", "KL test needs the plan's nominal beliefs")
+                })?;
+                match nominal.get(knot) {
+                    Some(b) => Ok(belief.kl_divergence(b)? > threshold),
+                    None => Ok(false),
+                }
+            }
+        }
+    }
+}

@@ -1,0 +1,272 @@
+//! `CreatePlan` (ALGORITHM.md §6, the paper's Algorithm 2).
+
+use nalgebra::DVector;
+use rand::RngCore;
+
+use crate::belief::{BayesFilter, Belief, Transition};
+use crate::error::{Error, Result};
+use crate::model::{Dynamics, Goal, Observation, StateLayout};
+use crate::planner::PlannerSettings;
+use crate::planner::solve::{DirTranRequest, DirTranSolution, solve_dirtran};
+
+/// The models a planner works with: planning dynamics, planning
+/// observation, goal, and the Bayes filter that tracks the belief.
+pub struct Planner<'a, D: ?Sized, O: ?Sized, G: ?Sized, F> {
+    /// Planning dynamics `f`.
+    pub dynamics: &'a D,
+    /// Planning observation `h`, `Q`.
+    pub observation: &'a O,
+    /// The goal residual `g`.
+    pub goal: &'a G,
+    /// The Bayes filter `G(b, u, z)`.
+    pub filter: &'a F,
+    settings: PlannerSettings,
+}
+
+/// A plan: the samples it was made for, its actions and what it expects.
+#[derive(Clone, Debug)]
+pub struct Plan<B> {
+    /// The hypothesis (uncertain part), the belief's mode when planned.
+    pub hypothesis: DVector<f64>,
+    /// The whole-state samples, `[0]` the hypothesis.
+    pub samples: Vec<DVector<f64>>,
+    /// Every direct transcription solved for this plan, in order (the
+    /// goal-directed one first; an information-gathering one may follow).
+    pub solves: Vec<DirTranSolution>,
+    /// Index into `solves` of the solve whose actions are executed.
+    pub chosen: usize,
+    /// The nominal beliefs `b̄_1 .. b̄_T` of the chosen plan (the filter
+    /// run on the observations the hypothesis would produce), when they were
+    /// needed (KL divergence test or information plans).
+    pub nominal_beliefs: Option<Vec<B>>,
+    /// `Θ(b̄_T, r, x_g)` of the goal-directed plan, when computed.
+    pub nominal_goal_probability: Option<f64>,
+}
+
+impl<B> Plan<B> {
+    /// The executed solve.
+    pub fn chosen_solve(&self) -> &DirTranSolution {
+        &self.solves[self.chosen]
+    }
+
+    /// The executed actions.
+    pub fn actions(&self) -> &[DVector<f64>] {
+        &self.chosen_solve().actions
+    }
+
+    /// Whether the executed plan carries the goal constraint.
+    pub fn goal_directed(&self) -> bool {
+        self.chosen_solve().goal_directed
+    }
+
+    /// `J` of the executed plan.
+    pub fn cost(&self) -> f64 {
+        self.chosen_solve().evaluation.cost
+    }
+}
+
+/// `Θ(b, r, g)`: the belief's probability that `‖g(known, x)‖ ≤ r`.
+pub fn goal_probability<B: Belief, G: Goal + ?Sized>(
+    belief: &B,
+    goal: &G,
+    layout: StateLayout,
+    known: &[f64],
+    radius: f64,
+) -> Result<f64> {
+    let mut x = DVector::zeros(layout.dim());
+    x.as_mut_slice()[..layout.known].copy_from_slice(known);
+    let mut failure = None;
+    let r2 = radius * radius;
+    let mass = belief.mass_where(&mut |w| {
+        if failure.is_some() {
+            return false;
+        }
+        x.as_mut_slice()[layout.known..].copy_from_slice(w);
+        match goal.residual(&x) {
+            Ok(g) if g.iter().all(|v| v.is_finite()) => g.norm_squared() <= r2,
+            Ok(_) => {
+                failure = Some(Error::non_finite("goal residual g(x)"));
+                false
+            }
+            Err(e) => {
+                failure = Some(e);
+                false
+            }
+        }
+    });
+    match failure {
+        Some(e) => Err(e),
+        None => Ok(mass),
+    }
+}
+
+impl<'a, D, O, G, F> Planner<'a, D, O, G, F>
+where
+    D: Dynamics + ?Sized,
+    O: Observation + ?Sized,
+    G: Goal + ?Sized,
+    F: BayesFilter,
+{
+    /// A planner over these models; validates the settings.
+    pub fn new(
+        dynamics: &'a D,
+        observation: &'a O,
+        goal: &'a G,
+        filter: &'a F,
+        settings: PlannerSettings,
+    ) -> Result<Self> {
+        settings.validate()?;
+        Ok(Self {
+            dynamics,
+            observation,
+            goal,
+            filter,
+            settings,
+        })
+    }
+
+    /// The settings.
+    pub fn settings(&self) -> &PlannerSettings {
+        &self.settings
+    }
+
+    /// The hypothesis (the belief's mode) and `k − 1` samples above the
+    /// density threshold, joined with the known state into whole states.
+    pub fn draw_samples(
+        &self,
+        belief: &F::Belief,
+        known: &[f64],
+        rng: &mut dyn RngCore,
+    ) -> Result<Vec<DVector<f64>>> {
+        let layout = self.dynamics.layout();
+        let mode = belief.mode();
+        let others = belief.sample(
+            self.settings.samples - 1,
+            self.settings.min_relative_density,
+            rng,
+        )?;
+        std::iter::once(mode)
+            .chain(others)
+            .map(|w| layout.join(known, w.as_slice()))
+            .collect()
+    }
+
+    fn request<'s>(
+        &'s self,
+        samples: &'s [DVector<f64>],
+        goal: Option<&'s G>,
+    ) -> DirTranRequest<'s, D, O, G> {
+        DirTranRequest {
+            dynamics: self.dynamics,
+            observation: self.observation,
+            goal,
+            samples,
+            horizon: self.settings.horizon,
+            action_cost: self.settings.action_cost,
+            transcription: self.settings.transcription,
+            weight_form: self.settings.weight_form,
+            sqp: &self.settings.sqp,
+        }
+    }
+
+    /// The nominal beliefs of `solve`: `b̄_1 = b`,
+    /// `b̄_{t+1} = G(b̄_t, u_t, h(x¹_{t+1}))` with the tracking model's
+    /// expected observation at the hypothesis's trajectory.
+    pub fn nominal_beliefs(
+        &self,
+        belief: &F::Belief,
+        solve: &DirTranSolution,
+    ) -> Result<Vec<F::Belief>> {
+        let layout = self.dynamics.layout();
+        let hyp = &solve.evaluation.states[0];
+        let mut beliefs = Vec::with_capacity(hyp.len());
+        beliefs.push(belief.clone());
+        for (t, u) in solve.actions.iter().enumerate() {
+            let (before, after) = (&hyp[t], &hyp[t + 1]);
+            let z = self.filter.expected_observation(
+                layout.known_part(after.as_slice()),
+                layout.uncertain_part(after.as_slice()),
+            )?;
+            let mut next = beliefs.last().unwrap_or(belief).clone();
+            let transition = Transition {
+                known_before: layout.known_part(before.as_slice()),
+                action: u.as_slice(),
+                known_after: layout.known_part(after.as_slice()),
+            };
+            self.filter.update(&mut next, &transition, z.as_slice())?;
+            beliefs.push(next);
+        }
+        Ok(beliefs)
+    }
+
+    /// `CreatePlan(b, x¹..x^k, x_g, T)`: the goal-directed direct
+    /// transcription; if it does not converge, or (with
+    /// `information_plans`) its nominal final belief has
+    /// `Θ(b̄_T, r, x_g) < ω`, the information-gathering one without the goal,
+    /// started from the goal-directed solution (never from zero motion: see
+    /// the flat-start trap in ALGORITHM.md §5). `initial_actions` start the
+    /// goal-directed solve (e.g. the rest of the previous plan); zero motion
+    /// when `None`. `with_nominal` forces the nominal beliefs to be computed.
+    pub fn create_plan(
+        &self,
+        belief: &F::Belief,
+        samples: Vec<DVector<f64>>,
+        initial_actions: Option<&[DVector<f64>]>,
+        radius: f64,
+        omega: f64,
+        with_nominal: bool,
+    ) -> Result<Plan<F::Belief>> {
+        let layout = self.dynamics.layout();
+        let steps = self.settings.horizon - 1;
+        let zeros = vec![DVector::zeros(self.dynamics.action_dim()); steps];
+        let start = initial_actions.unwrap_or(&zeros);
+        let goal_solve = solve_dirtran(&self.request(&samples, Some(self.goal)), start)?;
+        let mut plan = Plan {
+            hypothesis: DVector::from_column_slice(layout.uncertain_part(samples[0].as_slice())),
+            samples: samples.clone(),
+            solves: vec![goal_solve],
+            chosen: 0,
+            nominal_beliefs: None,
+            nominal_goal_probability: None,
+        };
+        let need_nominal = with_nominal || self.settings.information_plans;
+        let mut want_information = !plan.solves[0].converged();
+        if need_nominal && !want_information {
+            let nominal = self.nominal_beliefs(belief, &plan.solves[0])?;
+            let end = plan.solves[0].evaluation.states[0]
+                .last()
+                .unwrap_or(&samples[0]);
+            let last = nominal.last().unwrap_or(belief);
+            let theta = goal_probability(
+                last,
+                self.goal,
+                layout,
+                layout.known_part(end.as_slice()),
+                radius,
+            )?;
+            plan.nominal_goal_probability = Some(theta);
+            want_information = self.settings.information_plans && theta < omega;
+            plan.nominal_beliefs = Some(nominal);
+        }
+        if want_information {
+            let warm = plan.solves[0].actions.clone();
+            let info = solve_dirtran(&self.request(&samples, None), &warm)?;
+            // Keep the goal-directed plan when the information plan failed
+            // and the goal-directed one did not.
+            let use_info = info.converged() || !plan.solves[0].converged();
+            plan.solves.push(info);
+            if use_info {
+                plan.chosen = 1;
+                plan.nominal_beliefs = if need_nominal {
+                    Some(self.nominal_beliefs(belief, &plan.solves[1])?)
+                } else {
+                    None
+                };
+            }
+        }
+        if need_nominal && plan.nominal_beliefs.is_none() {
+            plan.nominal_beliefs = Some(self.nominal_beliefs(belief, plan.chosen_solve())?);
+        }
+        Ok(plan)
+    }
+}

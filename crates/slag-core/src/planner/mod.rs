@@ -1,0 +1,19 @@
+//! Planning: the cost, direct transcription, `CreatePlan` and the
+//! re-planning controller.
+
+mod controller;
+pub mod cost;
+mod create;
+mod dirtran;
+mod settings;
+mod shooting;
+mod solve;
+mod world;
+
+pub use controller::{Controller, RunSummary, Termination};
+pub use create::{Plan, Planner, goal_probability};
+pub use dirtran::{DirectTranscription, WeightForm};
+pub use settings::{ControllerSettings, DivergenceTest, PlannerSettings};
+pub use shooting::ShootingTranscription;
+pub use solve::{DirTranRequest, DirTranSolution, Transcription, solve_dirtran};
+pub use world::{Measurement, NoObserver, Observer, PlanEnd, UpdateEvent, World};

@@ -1,0 +1,200 @@
+//! Validated settings of the planner and the re-planning controller.
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Error, Result};
+use crate::nlp::SqpSettings;
+use crate::planner::{Transcription, WeightForm};
+
+/// Settings of `CreatePlan` (ALGORITHM.md §6) and the direct transcription
+/// it solves.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct PlannerSettings {
+    /// Number of samples `k`, the hypothesis included (≥ 2). Default 15,
+    /// the paper's.
+    pub samples: usize,
+    /// Planning horizon `T` in knots, so `T − 1` actions (≥ 2). Default 20.
+    pub horizon: usize,
+    /// Action-cost weight `α ≥ 0` in `J`. Default 0.5 (our choice: on the
+    /// step-edge domain a full-speed 19-step plan then costs ≈ 0.02, an
+    /// order of magnitude below the information term's range `[1/k, 1]`).
+    pub action_cost: f64,
+    /// Samples other than the hypothesis are drawn among states whose
+    /// density is at least this fraction of the mode's (`0 < ε ≤ 1`): the
+    /// scale-free form of the paper's threshold. Default 0.01.
+    pub min_relative_density: f64,
+    /// How Problem 1 is transcribed. Default [`Transcription::Shooting`]
+    /// (see its docs and the README's measurements for why).
+    pub transcription: Transcription,
+    /// How the weights are transcribed (direct transcription only).
+    /// Default [`WeightForm::Log`].
+    pub weight_form: WeightForm,
+    /// When the goal-directed plan's nominal final belief is not confident
+    /// (`Θ(b̄_T) < ω`), replace it by an information-gathering plan without
+    /// the goal constraint (Algorithm 2, steps 3–5). Default `true`; the
+    /// paper's hardware run used `false` (always goal-directed).
+    pub information_plans: bool,
+    /// Settings of the SQP solver used for each direct transcription.
+    pub sqp: SqpSettings,
+}
+
+impl Default for PlannerSettings {
+    fn default() -> Self {
+        Self {
+            samples: 15,
+            horizon: 20,
+            action_cost: 0.5,
+            min_relative_density: 0.01,
+            transcription: Transcription::Shooting,
+            weight_form: WeightForm::Log,
+            information_plans: true,
+            sqp: SqpSettings::default(),
+        }
+    }
+}
+
+impl PlannerSettings {
+    /// Checks every field, naming the first bad one.
+    pub fn validate(&self) -> Result<()> {
+        if self.samples < 2 {
+            return Err(Error::invalid(
+                "samples",
+                format!(
+                    "need k ≥ 2 (the hypothesis and one more), got {}",
+                    self.samples
+                ),
+            ));
+        }
+        if self.horizon < 2 {
+            return Err(Error::invalid(
+                "horizon",
+                format!("need T ≥ 2 knots, got {}", self.horizon),
+            ));
+        }
+        if !(self.action_cost.is_finite() && self.action_cost >= 0.0) {
+            return Err(Error::invalid(
+                "action_cost",
+                format!("need a finite α ≥ 0, got {}", self.action_cost),
+            ));
+        }
+        if !(self.min_relative_density > 0.0 && self.min_relative_density <= 1.0) {
+            return Err(Error::invalid(
+                "min_relative_density",
+                format!("need 0 < ε ≤ 1, got {}", self.min_relative_density),
+            ));
+        }
+        self.sqp.validate()
+    }
+}
+
+/// When the executed belief has diverged from the plan's (Algorithm 1, step 9).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "test", rename_all = "snake_case", deny_unknown_fields)]
+pub enum DivergenceTest {
+    /// `D_KL[b_{t+1} ‖ b̄_{t+1}] > threshold` (nats): the paper's algorithm.
+    KlDivergence {
+        /// `θ`, in nats.
+        threshold: f64,
+    },
+    /// The probability of the plan's hypothesis over that of the most
+    /// probable other state falls below `threshold`: the paper's hardware
+    /// run (threshold 0.8).
+    HypothesisRatio {
+        /// The ratio below which the plan is abandoned.
+        threshold: f64,
+    },
+}
+
+impl Default for DivergenceTest {
+    fn default() -> Self {
+        DivergenceTest::KlDivergence { threshold: 1.0 }
+    }
+}
+
+/// Settings of the re-planning controller (Algorithm 1).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ControllerSettings {
+    /// Settings of plan creation.
+    pub planner: PlannerSettings,
+    /// Goal radius `r` in the goal residual's units. Default 0.01.
+    pub goal_radius: f64,
+    /// Stop once `Θ(b, r, x_g) ≥ ω`. Default 0.5, the paper's.
+    pub goal_probability: f64,
+    /// The divergence test. Default: KL divergence above 1 nat.
+    pub divergence: DivergenceTest,
+    /// `ρ`: a diverged plan is abandoned only once its executed part has
+    /// brought the information term of `J` below `1 − ρ` (`0 ≤ ρ < 1`).
+    /// Default 0.05.
+    pub min_information: f64,
+    /// Stop after this many filter updates (≥ 1). Default 500.
+    pub max_updates: usize,
+    /// Stop after this many plans (≥ 1). Default 50.
+    pub max_plans: usize,
+}
+
+impl Default for ControllerSettings {
+    fn default() -> Self {
+        Self {
+            planner: PlannerSettings::default(),
+            goal_radius: 0.01,
+            goal_probability: 0.5,
+            divergence: DivergenceTest::default(),
+            min_information: 0.05,
+            max_updates: 500,
+            max_plans: 50,
+        }
+    }
+}
+
+impl ControllerSettings {
+    /// Checks every field, naming the first bad one.
+    pub fn validate(&self) -> Result<()> {
+        self.planner.validate()?;
+        if !(self.goal_radius.is_finite() && self.goal_radius > 0.0) {
+            return Err(Error::invalid(
+                "goal_radius",
+                format!("need r > 0, got {}", self.goal_radius),
+            ));
+        }
+        if !(self.goal_probability > 0.0 && self.goal_probability <= 1.0) {
+            return Err(Error::invalid(
+                "goal_probability",
+                format!("need 0 < ω ≤ 1, got {}", self.goal_probability),
+            ));
+        }
+        match self.divergence {
+            DivergenceTest::KlDivergence { threshold }
+                if !(threshold.is_finite() && threshold > 0.0) =>
+            {
+                return Err(Error::invalid(
+                    "divergence.threshold",
+                    format!("need a KL threshold θ > 0, got {threshold}"),
+                ));
+            }
+            DivergenceTest::HypothesisRatio { threshold }
+                if !(threshold.is_finite() && threshold > 0.0) =>
+            {
+                return Err(Error::invalid(
+                    "divergence.threshold",
+                    format!("need a ratio threshold > 0, got {threshold}"),
+                ));
+            }
+            _ => {}
+        }
+        if !(self.min_information >= 0.0 && self.min_information < 1.0) {
+            return Err(Error::invalid(
+                "min_information",
+                format!("need 0 ≤ ρ < 1, got {}", self.min_information),
+            ));
+        }
+        if self.max_updates == 0 {
+            return Err(Error::invalid("max_updates", "need at least 1"));
+        }
+        if self.max_plans == 0 {
+            return Err(Error::invalid("max_plans", "need at least 1"));
+        }
+        Ok(())
+    }
+}

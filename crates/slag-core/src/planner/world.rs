@@ -1,0 +1,102 @@
+//! How the controller reaches the world, and how it reports progress.
+
+use nalgebra::DVector;
+
+use crate::error::Result;
+use crate::planner::create::Plan;
+
+/// One measurement and the known (robot) state it was taken at.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Measurement {
+    /// The robot's known state when the measurement was taken.
+    pub known: DVector<f64>,
+    /// The measurement `z`.
+    pub z: DVector<f64>,
+}
+
+/// The world the controller acts in: the real robot, or a simulation.
+///
+/// The controller sees only what a robot would: its own known state and
+/// measurements. A world may take several measurements while executing one
+/// planned action (a planning step spanning several control steps); each
+/// gives one filter update.
+///
+/// # Example
+///
+/// ```
+/// use nalgebra::{DVector, dvector};
+/// use slag_core::planner::{Measurement, World};
+///
+/// /// A sensor sliding over a wall at 0.1 that reads 1 past it, noise free.
+/// struct Wall { q: f64 }
+/// impl World for Wall {
+///     fn known_state(&self) -> DVector<f64> { dvector![self.q] }
+///     fn execute(&mut self, u: &DVector<f64>) -> slag_core::Result<Vec<Measurement>> {
+///         self.q += u[0];
+///         let z = if self.q > 0.1 { 1.0 } else { 0.0 };
+///         Ok(vec![Measurement { known: dvector![self.q], z: dvector![z] }])
+///     }
+/// }
+/// let mut w = Wall { q: 0.0 };
+/// assert_eq!(w.execute(&dvector![0.2]).unwrap()[0].z[0], 1.0);
+/// ```
+pub trait World {
+    /// The robot's known state now.
+    fn known_state(&self) -> DVector<f64>;
+
+    /// Executes action `u` and returns the measurements taken during it (at
+    /// least one).
+    fn execute(&mut self, u: &DVector<f64>) -> Result<Vec<Measurement>>;
+}
+
+/// Why a plan's execution ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PlanEnd {
+    /// Every action of the plan ran.
+    Completed,
+    /// The belief diverged from the plan's (after its information term
+    /// dropped below `1 − ρ`).
+    Diverged,
+    /// The filter-update limit was reached.
+    UpdateLimit,
+}
+
+/// One filter update, as reported to an [`Observer`].
+#[derive(Debug)]
+pub struct UpdateEvent<'a, B> {
+    /// Filter updates so far, this one included (1-based).
+    pub update: usize,
+    /// Index of the plan being executed (0-based).
+    pub plan: usize,
+    /// Index of the plan's action being executed (0-based).
+    pub step: usize,
+    /// The action being executed.
+    pub action: &'a DVector<f64>,
+    /// The measurement just incorporated.
+    pub measurement: &'a Measurement,
+    /// The belief after the update.
+    pub belief: &'a B,
+    /// `Θ(b, r, x_g)` after the update.
+    pub goal_probability: f64,
+}
+
+/// Hooks the controller calls as it runs; every method defaults to doing
+/// nothing, so an observer implements only what it needs (a logger, a
+/// progress bar, a Python callback).
+pub trait Observer<B> {
+    /// A plan was made (`index` is 0-based).
+    fn on_plan(&mut self, _index: usize, _plan: &Plan<B>) {}
+
+    /// The belief was updated with a measurement.
+    fn on_update(&mut self, _event: &UpdateEvent<'_, B>) {}
+
+    /// The execution of plan `index` ended, after `steps` of its actions.
+    fn on_plan_end(&mut self, _index: usize, _end: PlanEnd, _steps: usize) {}
+}
+
+/// An observer that does nothing.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct NoObserver;
+
+impl<B> Observer<B> for NoObserver {}
