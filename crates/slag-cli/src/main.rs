@@ -1,1 +1,3 @@
+//! The `slag` command-line tool.
+
 fn main() {}

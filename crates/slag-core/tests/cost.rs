@@ -1,6 +1,8 @@
 //! The cost of ALGORITHM.md §3 (`φ`, `Γ`, the weights and `J`) against values
 //! computed by hand from the formulas, independently of the library's code.
 
+#![allow(clippy::unwrap_used)] // tests fail loudly by design
+
 use nalgebra::{DMatrix, DVector, dvector};
 use slag_core::domains::step_edge::StepEdge;
 use slag_core::model::{Dynamics, Observation, StateLayout};

@@ -2,6 +2,8 @@
 //! the dynamics, weight and goal constraints (checked against an independent
 //! rollout), and beat the no-motion plan.
 
+#![allow(clippy::unwrap_used)] // tests fail loudly by design
+
 use nalgebra::{DVector, dvector};
 use slag_core::domains::step_edge::{self, StepEdge};
 use slag_core::nlp::{NonlinearProgram, SqpSettings, SqpStatus};

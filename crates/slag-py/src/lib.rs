@@ -1,1 +1,1 @@
-//! slag-py
+//! Python bindings of slag (built by maturin); see `python/slag`.

@@ -340,6 +340,8 @@ where
         Ok(Some(hess))
     }
 
+    // Indexing by (sample, knot) mirrors the maths; iterators would hide it.
+    #[allow(clippy::needless_range_loop)]
     fn equalities(&self, y: &[f64], out: &mut [f64]) -> Result<()> {
         let points = self.observation_points(y, false)?;
         let rps = self.rows_per_step();
@@ -373,6 +375,7 @@ where
         Ok(())
     }
 
+    #[allow(clippy::needless_range_loop)]
     fn equality_jacobian(&self, y: &[f64]) -> Result<SparseMatrix> {
         let (n, m, k) = (self.n, self.m, self.k);
         let points = self.observation_points(y, true)?;

@@ -132,10 +132,11 @@ where
     }
 
     fn rollout(&self, y: &[f64], derivatives: bool) -> Result<()> {
-        if let Some(r) = self.cache.borrow().as_ref() {
-            if r.y == y && (r.log_weight_gradients.is_some() || !derivatives) {
-                return Ok(());
-            }
+        if let Some(r) = self.cache.borrow().as_ref()
+            && r.y == y
+            && (r.log_weight_gradients.is_some() || !derivatives)
+        {
+            return Ok(());
         }
         let (n, m, k) = (self.n, self.m, self.samples.len());
         let nu = y.len();

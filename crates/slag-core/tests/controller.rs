@@ -1,0 +1,297 @@
+//! The re-planning controller on the step-edge domain: success over seeded
+//! trials with each belief type, determinism, and typed errors from bad
+//! worlds, models and settings.
+
+#![allow(clippy::unwrap_used)] // tests fail loudly by design
+
+use nalgebra::{DMatrix, DVector, dvector};
+use slag_core::belief::{HistogramBelief, ParticleBelief};
+use slag_core::domains::step_edge::{self, BeliefKind, StepEdge, run_trial, trial_settings};
+use slag_core::model::{ActionBounds, Dynamics, Observation, StateLayout};
+use slag_core::nlp::SqpStatus;
+use slag_core::planner::{
+    Controller, ControllerSettings, DivergenceTest, Measurement, NoObserver, Observer, Plan,
+    PlanEnd, Planner, UpdateEvent, World,
+};
+use slag_core::{Error, Result};
+
+fn success_rate(
+    kind: BeliefKind,
+    seeds: std::ops::Range<u64>,
+    settings: &ControllerSettings,
+) -> (usize, usize) {
+    let mut successes = 0;
+    let mut total = 0;
+    for seed in seeds {
+        let outcome = run_trial(kind, seed, settings).unwrap();
+        successes += usize::from(outcome.success);
+        total += 1;
+    }
+    (successes, total)
+}
+
+#[test]
+fn histogram_controller_succeeds_in_95_of_100_trials() {
+    let (ok, n) = success_rate(BeliefKind::Histogram, 0..100, &trial_settings());
+    assert!(ok >= 95, "histogram: {ok}/{n}");
+}
+
+#[test]
+fn particle_controller_succeeds_in_95_of_100_trials() {
+    let (ok, n) = success_rate(
+        BeliefKind::Particle { count: 500 },
+        0..100,
+        &trial_settings(),
+    );
+    assert!(ok >= 95, "particle: {ok}/{n}");
+}
+
+#[test]
+fn hypothesis_ratio_divergence_without_information_plans_also_succeeds() {
+    // The paper's hardware variant: ratio test at 0.8, always goal-directed.
+    let mut settings = trial_settings();
+    settings.divergence = DivergenceTest::HypothesisRatio { threshold: 0.8 };
+    settings.planner.information_plans = false;
+    let (ok, n) = success_rate(BeliefKind::Histogram, 0..20, &settings);
+    assert!(ok >= 19, "ratio test: {ok}/{n}");
+}
+
+#[test]
+fn a_trial_is_a_pure_function_of_its_seed() {
+    for kind in [BeliefKind::Histogram, BeliefKind::Particle { count: 300 }] {
+        let a = run_trial(kind, 7, &trial_settings()).unwrap();
+        let b = run_trial(kind, 7, &trial_settings()).unwrap();
+        assert_eq!(a, b);
+        let c = run_trial(kind, 8, &trial_settings()).unwrap();
+        assert_ne!(a.edge, c.edge);
+    }
+}
+
+/// Records what the controller reports.
+#[derive(Default)]
+struct Recorder {
+    plans: usize,
+    updates: Vec<usize>,
+    ends: Vec<PlanEnd>,
+    goal_directed: Vec<bool>,
+}
+impl Observer<HistogramBelief> for Recorder {
+    fn on_plan(&mut self, _index: usize, plan: &Plan<HistogramBelief>) {
+        self.plans += 1;
+        self.goal_directed.push(plan.goal_directed());
+    }
+    fn on_update(&mut self, event: &UpdateEvent<'_, HistogramBelief>) {
+        self.updates.push(event.update);
+    }
+    fn on_plan_end(&mut self, _index: usize, end: PlanEnd, _steps: usize) {
+        self.ends.push(end);
+    }
+}
+impl Observer<ParticleBelief> for Recorder {}
+
+#[test]
+fn observer_sees_every_plan_and_update() {
+    let mut rec = Recorder::default();
+    let outcome =
+        step_edge::run_trial_observed(BeliefKind::Histogram, 3, &trial_settings(), &mut rec)
+            .unwrap();
+    assert_eq!(rec.plans, outcome.plans);
+    assert_eq!(rec.ends.len(), outcome.plans);
+    assert_eq!(rec.updates, (1..=outcome.updates).collect::<Vec<_>>());
+}
+
+/// A world that misbehaves in a chosen way.
+struct BadWorld {
+    q: f64,
+    mode: u8,
+}
+impl World for BadWorld {
+    fn known_state(&self) -> DVector<f64> {
+        if self.mode == 2 {
+            dvector![self.q, 0.0]
+        } else {
+            dvector![self.q]
+        }
+    }
+    fn execute(&mut self, u: &DVector<f64>) -> Result<Vec<Measurement>> {
+        self.q += u[0];
+        match self.mode {
+            0 => Ok(vec![Measurement {
+                known: dvector![self.q],
+                z: dvector![f64::NAN],
+            }]),
+            1 => Ok(Vec::new()),
+            _ => Ok(vec![Measurement {
+                known: dvector![self.q],
+                z: dvector![0.6],
+            }]),
+        }
+    }
+}
+
+#[test]
+fn bad_worlds_are_typed_errors() {
+    let filter = step_edge::histogram_filter().unwrap();
+    let controller =
+        Controller::new(&StepEdge, &StepEdge, &StepEdge, &filter, trial_settings()).unwrap();
+    let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(1);
+    for (mode, check) in [
+        (
+            0u8,
+            (|e: &Error| matches!(e, Error::NonFinite { .. })) as fn(&Error) -> bool,
+        ),
+        (1, |e: &Error| {
+            matches!(e, Error::Model { model: "world", .. })
+        }),
+        (2, |e: &Error| matches!(e, Error::DimensionMismatch { .. })),
+    ] {
+        let mut world = BadWorld {
+            q: step_edge::START,
+            mode,
+        };
+        let err = controller
+            .run(
+                step_edge::histogram_prior().unwrap(),
+                &mut world,
+                &mut NoObserver,
+                &mut rng,
+            )
+            .unwrap_err();
+        assert!(check(&err), "mode {mode}: {err}");
+    }
+}
+
+/// Step-edge dynamics that return NaN once the sensor passes q = −0.2.
+struct NanDynamics;
+impl Dynamics for NanDynamics {
+    fn layout(&self) -> StateLayout {
+        StateLayout::new(1, 1)
+    }
+    fn action_dim(&self) -> usize {
+        1
+    }
+    fn step(&self, x: &DVector<f64>, u: &DVector<f64>) -> Result<DVector<f64>> {
+        let q = x[0] + u[0];
+        Ok(dvector![if q > -0.2 { f64::NAN } else { q }, x[1]])
+    }
+    fn action_bounds(&self) -> ActionBounds {
+        ActionBounds::symmetric(1, 0.05)
+    }
+}
+
+#[test]
+fn nan_from_a_user_model_is_a_typed_error_not_a_plan() {
+    let filter = step_edge::histogram_filter().unwrap();
+    let planner = Planner::new(
+        &NanDynamics,
+        &StepEdge,
+        &StepEdge,
+        &filter,
+        trial_settings().planner,
+    )
+    .unwrap();
+    let prior = step_edge::histogram_prior().unwrap();
+    let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(1);
+    let samples = planner
+        .draw_samples(&prior, &[step_edge::START], &mut rng)
+        .unwrap();
+    // A start that already crosses the NaN boundary on the first step.
+    let start = vec![dvector![0.05]; 19];
+    let err = planner
+        .create_plan(&prior, samples, Some(&start), 0.01, 0.5, false)
+        .unwrap_err();
+    assert!(matches!(err, Error::NonFinite { .. }), "{err}");
+    assert!(err.to_string().contains("dynamics"), "{err}");
+}
+
+#[test]
+fn unreachable_goal_falls_back_to_an_information_plan_and_says_so() {
+    let filter = step_edge::histogram_filter().unwrap();
+    let mut settings = trial_settings().planner;
+    settings.horizon = 3; // two steps of at most 0.05: the edges are ≥ 0.1 away
+    let planner = Planner::new(&StepEdge, &StepEdge, &StepEdge, &filter, settings).unwrap();
+    let prior = step_edge::histogram_prior().unwrap();
+    let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(1);
+    let samples = planner
+        .draw_samples(&prior, &[step_edge::START], &mut rng)
+        .unwrap();
+    let plan = planner
+        .create_plan(&prior, samples, None, 0.01, 0.5, false)
+        .unwrap();
+    assert_ne!(
+        plan.solves[0].sqp.status,
+        SqpStatus::Converged,
+        "an unreachable goal cannot converge"
+    );
+    assert!(plan.solves[0].goal_error > 0.05);
+    assert_eq!(plan.solves.len(), 2);
+    assert!(!plan.goal_directed());
+}
+
+#[test]
+fn bad_settings_name_the_field() {
+    let filter = step_edge::histogram_filter().unwrap();
+    type Mutation = Box<dyn Fn(&mut ControllerSettings)>;
+    let cases: Vec<(Mutation, &str)> = vec![
+        (Box::new(|s| s.planner.samples = 1), "samples"),
+        (Box::new(|s| s.planner.horizon = 1), "horizon"),
+        (
+            Box::new(|s| s.planner.min_relative_density = 0.0),
+            "min_relative_density",
+        ),
+        (Box::new(|s| s.goal_radius = -1.0), "goal_radius"),
+        (Box::new(|s| s.goal_probability = 1.5), "goal_probability"),
+        (Box::new(|s| s.min_information = 1.0), "min_information"),
+        (
+            Box::new(|s| {
+                s.divergence = DivergenceTest::KlDivergence {
+                    threshold: f64::NAN,
+                }
+            }),
+            "divergence.threshold",
+        ),
+        (Box::new(|s| s.max_updates = 0), "max_updates"),
+    ];
+    for (mutate, field) in cases {
+        let mut settings = trial_settings();
+        mutate(&mut settings);
+        let err = Controller::new(&StepEdge, &StepEdge, &StepEdge, &filter, settings)
+            .err()
+            .unwrap();
+        assert!(
+            matches!(&err, Error::InvalidArgument { field: f, .. } if f == field),
+            "expected an error naming {field}, got {err}"
+        );
+    }
+    // Settings round-trip through serde with documented defaults filled in.
+    let json = r#"{"goal_radius": 0.02, "planner": {"samples": 9}}"#;
+    let parsed: ControllerSettings = serde_json::from_str(json).unwrap();
+    assert_eq!(parsed.planner.samples, 9);
+    assert_eq!(
+        parsed.planner.horizon,
+        ControllerSettings::default().planner.horizon
+    );
+    let unknown =
+        serde_json::from_str::<ControllerSettings>(r#"{"goal_radus": 0.02}"#).unwrap_err();
+    assert!(unknown.to_string().contains("goal_radus"), "{unknown}");
+}
+
+#[test]
+fn q_that_is_not_positive_definite_is_rejected_up_front() {
+    struct BadQ;
+    impl Observation for BadQ {
+        fn observation_dim(&self) -> usize {
+            1
+        }
+        fn observe(&self, x: &DVector<f64>) -> Result<DVector<f64>> {
+            StepEdge.observe(x)
+        }
+        fn noise_covariance(&self) -> DMatrix<f64> {
+            DMatrix::from_element(1, 1, 0.0)
+        }
+    }
+    let err = slag_core::belief::GaussianTracking::new(StepEdge, BadQ, true)
+        .err()
+        .unwrap();
+    assert!(matches!(err, Error::NotPositiveDefinite { .. }), "{err}");
+}

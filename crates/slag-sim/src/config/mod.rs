@@ -1,0 +1,129 @@
+//! The scenario's settings: one [`ScenarioConfig`], TOML-friendly, split by
+//! concern.
+//!
+//! Every field has a default and documents its unit and source: "(paper)"
+//! for numbers from the paper, "(choice)" for defaults chosen here. Missing
+//! keys take their default; unknown keys are an error that names them.
+//! [`ScenarioConfig::validate`] returns [`SimError::InvalidConfig`] naming
+//! the dotted field (`laser.fov_rad`).
+//!
+//! ```
+//! use slag_sim::ScenarioConfig;
+//!
+//! let config = ScenarioConfig::from_toml_str("[laser]\nnum_rays = 30\n")?;
+//! assert_eq!(config.laser.num_rays, 30);
+//! assert_eq!(config.control.dt_s, 0.1); // default
+//! # Ok::<(), slag_sim::SimError>(())
+//! ```
+
+mod clearance;
+mod control;
+mod geometry;
+mod interval;
+mod laser;
+mod physics;
+mod placement;
+
+pub use clearance::ANGLE_STEP_RAD as CLEARANCE_ANGLE_STEP_RAD;
+pub use control::ControlConfig;
+pub use geometry::GeometryConfig;
+pub use interval::Interval;
+pub use laser::LaserConfig;
+pub use physics::{MAX_CENTRE_OF_FRICTION_FRAC, PhysicsConfig};
+pub use placement::{EasyConfig, HardConfig, OccluderPlacement, TargetPlacement};
+
+pub(crate) use clearance::start_keep_out;
+
+use serde::{Deserialize, Serialize};
+
+use crate::SimError;
+
+/// Everything that defines the simulated two-box scenario. Planner
+/// settings live elsewhere.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ScenarioConfig {
+    /// Box and paddle sizes, start and nominal positions.
+    pub geometry: GeometryConfig,
+    /// The wrist laser scanner.
+    pub laser: LaserConfig,
+    /// Control period and velocity limit.
+    pub control: ControlConfig,
+    /// Simulation resolution and per-trial physical randomisation.
+    pub physics: PhysicsConfig,
+    /// The easy contingency's placement regions.
+    pub easy: EasyConfig,
+    /// The hard contingency's placement region.
+    pub hard: HardConfig,
+}
+
+impl ScenarioConfig {
+    /// Parses a TOML text (missing keys take their defaults) and validates
+    /// it. Syntax errors, wrong types and unknown keys are
+    /// [`SimError::Parse`] with the parser's message, which names the key.
+    pub fn from_toml_str(text: &str) -> Result<Self, SimError> {
+        let config: Self = toml::from_str(text).map_err(|e| SimError::Parse {
+            reason: e.to_string(),
+        })?;
+        config.validate()?;
+        Ok(config)
+    }
+
+    /// The configuration as TOML text (every field written out).
+    pub fn to_toml_string(&self) -> Result<String, SimError> {
+        toml::to_string(self).map_err(|e| SimError::Parse {
+            reason: e.to_string(),
+        })
+    }
+
+    /// Checks every field, then that no admissible placement of either
+    /// contingency brings a box within `geometry.start_clearance_m` of the
+    /// paddle or the laser at their start pose (exact in position and size,
+    /// orientations sampled every degree).
+    pub fn validate(&self) -> Result<(), SimError> {
+        self.geometry.validate()?;
+        self.laser.validate()?;
+        self.control.validate()?;
+        self.physics.validate()?;
+        self.easy.validate()?;
+        self.hard.validate()?;
+        clearance::check_start_clearance(self)
+    }
+
+    /// The physics step: `control.dt_s / physics.substeps` (s).
+    pub fn physics_dt_s(&self) -> f64 {
+        self.control.dt_s / self.physics.substeps as f64
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn default_is_valid() {
+        assert_eq!(ScenarioConfig::default().validate(), Ok(()));
+    }
+
+    #[test]
+    fn placement_near_the_paddle_is_rejected() {
+        let mut config = ScenarioConfig::default();
+        config.geometry.nominal_target_corner_m.y = 0.05;
+        let err = config.validate().err();
+        assert_eq!(err.as_ref().and_then(SimError::field), Some("easy.target"));
+    }
+
+    #[test]
+    fn occluder_region_reaching_the_paddle_is_rejected() {
+        let mut config = ScenarioConfig::default();
+        // The occluder may now sit 0.30 m in front of the target's corner,
+        // i.e. right at the paddle tip.
+        config.easy.occluder.offset_y_m = Interval::new(-0.34, 0.1);
+        config.easy.occluder.offset_x_m = Interval::new(-0.05, 0.05);
+        let err = config.validate().err();
+        assert_eq!(
+            err.as_ref().and_then(SimError::field),
+            Some("easy.occluder")
+        );
+    }
+}

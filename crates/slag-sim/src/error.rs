@@ -1,0 +1,100 @@
+//! The one error type of slag-sim.
+//!
+//! Every fallible function of the crate returns [`SimError`]. A variant says
+//! what was wrong and, for settings, names the dotted field
+//! (`laser.fov_rad`) so a user can fix a configuration file without reading
+//! the source. A slag-core model that wraps the simulator can carry a
+//! [`SimError`] as `slag_core::Error::model("world", err)`: it is
+//! `Send + Sync + 'static`.
+
+/// Everything that can go wrong in slag-sim.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum SimError {
+    /// A setting is out of its valid range or inconsistent with another one.
+    #[error("invalid configuration `{field}`: {reason}")]
+    InvalidConfig {
+        /// Dotted path of the field, e.g. `laser.fov_rad`.
+        field: String,
+        /// Why the value is not acceptable.
+        reason: String,
+    },
+    /// A configuration text could not be parsed (syntax error, wrong type,
+    /// unknown key; the parser's message names the key and its line).
+    #[error("cannot parse configuration: {reason}")]
+    Parse {
+        /// The parser's message.
+        reason: String,
+    },
+    /// Rejection sampling of a scene found no admissible placement within
+    /// the configured number of attempts.
+    #[error("no admissible {contingency} scene after {attempts} attempts: {reason}")]
+    PlacementFailed {
+        /// Which contingency was being drawn (`easy`, `hard`).
+        contingency: String,
+        /// How many placements were drawn and rejected.
+        attempts: usize,
+        /// What the last rejected placement violated.
+        reason: String,
+    },
+    /// A drawn or given scene is physically impossible (e.g. a box overlaps
+    /// the paddle's start pose); `ScenarioConfig::validate` should have
+    /// excluded it.
+    #[error("impossible scene: {reason}")]
+    InvalidScene {
+        /// What is impossible about it.
+        reason: String,
+    },
+    /// A command given to the world is unusable (NaN or infinite).
+    #[error("invalid command: {reason}")]
+    InvalidCommand {
+        /// What was wrong with it.
+        reason: String,
+    },
+    /// The physics simulation produced a non-finite state.
+    #[error("physics simulation failed: {reason}")]
+    Physics {
+        /// What went wrong.
+        reason: String,
+    },
+}
+
+impl SimError {
+    /// A [`SimError::InvalidConfig`] naming the dotted `field`.
+    pub fn invalid_config(field: impl Into<String>, reason: impl Into<String>) -> Self {
+        SimError::InvalidConfig {
+            field: field.into(),
+            reason: reason.into(),
+        }
+    }
+
+    /// The dotted field an [`SimError::InvalidConfig`] names, `None` for the
+    /// other variants.
+    pub fn field(&self) -> Option<&str> {
+        match self {
+            SimError::InvalidConfig { field, .. } => Some(field),
+            _ => None,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn invalid_config_names_field_in_message() {
+        let err = SimError::invalid_config("laser.fov_rad", "must be positive");
+        assert_eq!(err.field(), Some("laser.fov_rad"));
+        assert!(err.to_string().contains("laser.fov_rad"));
+    }
+
+    #[test]
+    fn sim_error_can_be_wrapped_by_slag_core() {
+        let err = SimError::Physics {
+            reason: "NaN".into(),
+        };
+        let core = slag_core::Error::model("world", err);
+        assert!(core.to_string().contains("NaN"));
+    }
+}

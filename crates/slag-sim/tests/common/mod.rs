@@ -1,0 +1,66 @@
+//! Fixtures shared by the integration tests: hand-placed scenes whose truth
+//! is known in closed form.
+#![allow(dead_code)]
+
+use nalgebra::{Point2, Vector2};
+use slag_sim::{
+    BoxPhysics, BoxPose, BoxSize, Contingency, PhysicsParams, PhysicsWorld, ScenarioConfig,
+    SimError, TrueScene,
+};
+
+/// Box physics with a centred centre of friction.
+pub fn box_physics(mass_kg: f64, table_friction: f64) -> BoxPhysics {
+    BoxPhysics {
+        mass_kg,
+        table_friction,
+        centre_of_friction_m: Vector2::zeros(),
+    }
+}
+
+/// A scene with the given boxes, 0.5 kg each, table μ 0.4, contact μ 0.3.
+pub fn scene(
+    target: BoxPose,
+    target_size: BoxSize,
+    occluder: BoxPose,
+    occluder_size: BoxSize,
+) -> TrueScene {
+    TrueScene {
+        contingency: Contingency::Easy,
+        target,
+        occluder,
+        target_size,
+        occluder_size,
+        physics: PhysicsParams {
+            target: box_physics(0.5, 0.4),
+            occluder: box_physics(0.5, 0.4),
+            contact_friction: 0.3,
+        },
+    }
+}
+
+/// An occluder far to the left, out of the way (and out of the laser's fan).
+pub fn parked_occluder() -> (BoxPose, BoxSize) {
+    (
+        BoxPose::occluder(Point2::new(-0.6, 0.6), 0.0),
+        BoxSize::new(0.15, 0.15),
+    )
+}
+
+/// A world for `scene` with the default configuration.
+pub fn world(scene: &TrueScene) -> Result<PhysicsWorld, SimError> {
+    PhysicsWorld::new(&ScenarioConfig::default(), scene)
+}
+
+/// Runs `steps` control steps of `velocity`; returns whether the paddle
+/// touched the target in any of them.
+pub fn drive(
+    world: &mut PhysicsWorld,
+    velocity: Vector2<f64>,
+    steps: usize,
+) -> Result<bool, SimError> {
+    let mut touched = false;
+    for _ in 0..steps {
+        touched |= world.step(velocity)?.touched_target;
+    }
+    Ok(touched)
+}

@@ -1,0 +1,150 @@
+//! Configuration: TOML round trip, partial files, unknown keys and
+//! validation errors that name the dotted field.
+
+use slag_sim::{Interval, ScenarioConfig, SimError};
+
+fn field_of(result: Result<(), SimError>) -> Option<String> {
+    result.err().and_then(|e| e.field().map(str::to_owned))
+}
+
+#[test]
+fn default_round_trips_through_toml() -> Result<(), SimError> {
+    let default = ScenarioConfig::default();
+    let text = default.to_toml_string()?;
+    assert!(
+        text.contains("[laser]") && text.contains("fov_rad"),
+        "{text}"
+    );
+    assert_eq!(ScenarioConfig::from_toml_str(&text)?, default);
+    // An empty file is the default too.
+    assert_eq!(ScenarioConfig::from_toml_str("")?, default);
+    Ok(())
+}
+
+#[test]
+fn partial_file_overrides_only_what_it_names() -> Result<(), SimError> {
+    let text = r#"
+        [geometry]
+        box_width_m = { min = 0.15, max = 0.2 }
+        nominal_target_corner_m = [0.02, 0.4]
+
+        [easy.occluder]
+        angle_rad = { min = -0.1, max = 0.1 }
+    "#;
+    let config = ScenarioConfig::from_toml_str(text)?;
+    let default = ScenarioConfig::default();
+    assert_eq!(config.geometry.box_width_m, Interval::new(0.15, 0.2));
+    assert_eq!(config.geometry.nominal_target_corner_m.y, 0.4);
+    assert_eq!(config.easy.occluder.angle_rad, Interval::new(-0.1, 0.1));
+    assert_eq!(
+        config.easy.occluder.offset_x_m,
+        default.easy.occluder.offset_x_m
+    );
+    assert_eq!(config.laser, default.laser);
+    Ok(())
+}
+
+#[test]
+fn unknown_keys_are_errors_that_name_them() {
+    for (text, key) in [
+        ("[laser]\nfovv = 1.0\n", "fovv"),
+        ("[lasr]\nfov_rad = 1.0\n", "lasr"),
+        (
+            "[easy.occluder]\nangle = { min = 0.0, max = 0.1 }\n",
+            "angle",
+        ),
+        (
+            "[geometry]\nbox_width_m = { min = 0.1, max = 0.2, mean = 0.15 }\n",
+            "mean",
+        ),
+        ("planner_horizon = 10\n", "planner_horizon"),
+    ] {
+        match ScenarioConfig::from_toml_str(text) {
+            Err(SimError::Parse { reason }) => assert!(reason.contains(key), "{key}: {reason}"),
+            other => panic!("{key}: expected a parse error, got {other:?}"),
+        }
+    }
+}
+
+#[test]
+fn wrong_type_is_a_parse_error() {
+    let result = ScenarioConfig::from_toml_str("[laser]\nnum_rays = \"sixty\"\n");
+    assert!(matches!(result, Err(SimError::Parse { reason }) if reason.contains("num_rays")));
+}
+
+#[test]
+fn validation_errors_name_the_field() {
+    type Edit = fn(&mut ScenarioConfig);
+    let cases: Vec<(&str, Edit)> = vec![
+        ("laser.fov_rad", |c| c.laser.fov_rad = std::f64::consts::PI),
+        ("laser.fov_rad", |c| c.laser.fov_rad = 0.0),
+        ("laser.fov_rad", |c| c.laser.fov_rad = f64::NAN),
+        ("laser.num_rays", |c| c.laser.num_rays = 0),
+        ("laser.max_range_m", |c| c.laser.max_range_m = -1.0),
+        ("laser.noise_sigma_m", |c| c.laser.noise_sigma_m = f64::NAN),
+        ("control.dt_s", |c| c.control.dt_s = 0.0),
+        ("control.max_speed_mps", |c| {
+            c.control.max_speed_mps = f64::INFINITY
+        }),
+        ("geometry.paddle_width_m", |c| {
+            c.geometry.paddle_width_m = -0.01
+        }),
+        ("geometry.box_width_m", |c| {
+            c.geometry.box_width_m = Interval::new(0.3, 0.2)
+        }),
+        ("geometry.box_depth_m.min", |c| {
+            c.geometry.box_depth_m = Interval::new(0.0, 0.2)
+        }),
+        ("geometry.nominal_target_corner_m.y", |c| {
+            c.geometry.nominal_target_corner_m.y = f64::NAN
+        }),
+        ("physics.substeps", |c| c.physics.substeps = 0),
+        ("physics.box_mass_kg.min", |c| {
+            c.physics.box_mass_kg = Interval::new(-1.0, 1.0)
+        }),
+        ("physics.table_friction.max", |c| {
+            c.physics.table_friction.max = f64::NAN
+        }),
+        ("physics.centre_of_friction_max_frac", |c| {
+            c.physics.centre_of_friction_max_frac = 0.2
+        }),
+        ("easy.max_attempts", |c| c.easy.max_attempts = 0),
+        ("easy.target.angle_rad", |c| {
+            c.easy.target.angle_rad = Interval::new(-2.0, 0.0)
+        }),
+        ("hard.target.offset_y_m", |c| {
+            c.hard.target.offset_y_m = Interval::new(0.1, -0.1)
+        }),
+        // Boxes within reach of the paddle's start.
+        ("easy.target", |c| {
+            c.geometry.nominal_target_corner_m.y = 0.1
+        }),
+        ("hard.target", |c| {
+            c.hard.target.offset_y_m = Interval::new(-0.3, 0.0)
+        }),
+        ("easy.target", |c| c.geometry.start_clearance_m = 0.5),
+    ];
+    for (field, edit) in cases {
+        let mut config = ScenarioConfig::default();
+        edit(&mut config);
+        assert_eq!(
+            field_of(config.validate()).as_deref(),
+            Some(field),
+            "editing {field}"
+        );
+    }
+}
+
+#[test]
+fn from_toml_str_validates() {
+    let result = ScenarioConfig::from_toml_str("[control]\ndt_s = -0.1\n");
+    match result {
+        Err(err) => assert_eq!(err.field(), Some("control.dt_s"), "{err}"),
+        Ok(_) => panic!("a negative dt was accepted"),
+    }
+    let nan = ScenarioConfig::from_toml_str("[laser]\nnoise_sigma_m = nan\n");
+    assert_eq!(
+        nan.err().as_ref().and_then(SimError::field),
+        Some("laser.noise_sigma_m")
+    );
+}
