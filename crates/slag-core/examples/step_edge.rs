@@ -17,7 +17,11 @@ fn median(mut v: Vec<usize>) -> f64 {
     if n == 0 {
         return f64::NAN;
     }
-    if n % 2 == 1 { v[n / 2] as f64 } else { (v[n / 2 - 1] + v[n / 2]) as f64 / 2.0 }
+    if n % 2 == 1 {
+        v[n / 2] as f64
+    } else {
+        (v[n / 2 - 1] + v[n / 2]) as f64 / 2.0
+    }
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -25,8 +29,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let trials: u64 = args.get(1).and_then(|s| s.parse().ok()).unwrap_or(100);
     let verbose = args.iter().any(|a| a == "-v");
     let settings = trial_settings();
-    println!("step-edge: {trials} seeded trials per belief (seeds 0..{trials}), k = {}, T = {}, r = {}, ω = {}",
-        settings.planner.samples, settings.planner.horizon, settings.goal_radius, settings.goal_probability);
+    println!(
+        "step-edge: {trials} seeded trials per belief (seeds 0..{trials}), k = {}, T = {}, r = {}, ω = {}",
+        settings.planner.samples,
+        settings.planner.horizon,
+        settings.goal_radius,
+        settings.goal_probability
+    );
     for kind in [BeliefKind::Histogram, BeliefKind::Particle { count: 500 }] {
         let start = Instant::now();
         let mut successes = 0;
@@ -35,8 +44,15 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         for seed in 0..trials {
             let outcome = run_trial(kind, seed, &settings)?;
             if verbose {
-                println!("  seed {seed:3}: edge {:+.4} sensor {:+.4} error {:.4} updates {:3} plans {:2} {:?}",
-                    outcome.edge, outcome.sensor, outcome.final_error, outcome.updates, outcome.plans, outcome.termination);
+                println!(
+                    "  seed {seed:3}: edge {:+.4} sensor {:+.4} error {:.4} updates {:3} plans {:2} {:?}",
+                    outcome.edge,
+                    outcome.sensor,
+                    outcome.final_error,
+                    outcome.updates,
+                    outcome.plans,
+                    outcome.termination
+                );
             }
             successes += usize::from(outcome.success);
             updates.push(outcome.updates);

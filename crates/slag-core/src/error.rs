@@ -111,8 +111,9 @@ impl Error {
     }
 }
 
-/// Checks that `len == expected`, naming `what` otherwise.
-pub(crate) fn check_len(what: &str, expected: usize, len: usize) -> Result<()> {
+/// Checks that `len == expected`, naming `what` otherwise (for model
+/// implementations: a [`Error::DimensionMismatch`]).
+pub fn check_len(what: &str, expected: usize, len: usize) -> Result<()> {
     if expected == len {
         Ok(())
     } else {
@@ -120,8 +121,9 @@ pub(crate) fn check_len(what: &str, expected: usize, len: usize) -> Result<()> {
     }
 }
 
-/// Checks that every value is finite, naming `what` otherwise.
-pub(crate) fn check_finite(what: &str, values: &[f64]) -> Result<()> {
+/// Checks that every value is finite, naming `what` otherwise (a
+/// [`Error::NonFinite`]).
+pub fn check_finite(what: &str, values: &[f64]) -> Result<()> {
     if values.iter().all(|v| v.is_finite()) {
         Ok(())
     } else {

@@ -11,8 +11,15 @@
 //! * [`HistogramFilter`] on an N-dimensional regular [`Grid`];
 //! * [`ParticleFilter`].
 
+mod grid;
+mod histogram;
+mod particle;
 mod tracking;
+mod weights;
 
+pub use grid::Grid;
+pub use histogram::{HistogramBelief, HistogramFilter, KL_LOG_FLOOR, PROCESS_RELATIVE_FLOOR};
+pub use particle::{ParticleBelief, ParticleFilter, ParticleFilterSettings};
 pub use tracking::{GaussianTracking, TrackingModel, Transition};
 
 use nalgebra::DVector;
@@ -77,8 +84,12 @@ pub trait BayesFilter {
 
     /// Applies the action's effect on the world (process update) and then
     /// the measurement `z` made after it (measurement update), in place.
-    fn update(&self, belief: &mut Self::Belief, transition: &Transition<'_>, z: &[f64])
-    -> Result<()>;
+    fn update(
+        &self,
+        belief: &mut Self::Belief,
+        transition: &Transition<'_>,
+        z: &[f64],
+    ) -> Result<()>;
 
     /// The noise-free observation the filter's tracking model expects when the
     /// robot is at `known` and the world at `uncertain` (used to compute the

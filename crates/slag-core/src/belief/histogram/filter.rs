@@ -1,0 +1,327 @@
+//! The histogram Bayes filter: a process update by splatting and blurring,
+//! then a measurement update in log space over every cell centre.
+
+use std::sync::{Arc, Mutex, TryLockError};
+
+use nalgebra::DVector;
+
+use super::HistogramBelief;
+use super::process::{
+    BlurKernel, PROCESS_RELATIVE_FLOOR, SplatScratch, blur_axis, blur_kernels, splat,
+};
+use crate::belief::grid::Grid;
+use crate::belief::weights::{add_and_normalise, normalise_log};
+use crate::belief::{BayesFilter, TrackingModel, Transition};
+use crate::error::{Error, Result, check_finite, check_len};
+
+/// The Bayes filter of a [`HistogramBelief`] on a fixed [`Grid`], driven by
+/// a [`TrackingModel`].
+///
+/// * **Process update** (when [`TrackingModel::propagate`] reports that the
+///   world moved for at least one cell centre): each cell's mass moves to
+///   its propagated centre (cells for which `propagate` returns `false`
+///   stay put) and is re-binned by multilinear splatting; mass leaving the
+///   grid is clamped into the boundary cells. Then, if
+///   [`TrackingModel::process_noise_std`] is `Some`, a separable Gaussian
+///   blur adds that variance per dimension (exactly, away from the
+///   boundary: the truncated kernel's width is tuned so its variance is
+///   `σ²`; dimensions under 0.1 bin are skipped). The update runs on linear probabilities. Cells
+///   below [`PROCESS_RELATIVE_FLOOR`](crate::belief::PROCESS_RELATIVE_FLOOR)
+///   (1e-200) of the most probable cell's mass are not moved (their mass
+///   is negligible, and arithmetic on subnormal numbers is ~100× slower);
+///   every cell that had mass before is held at least at that level, so
+///   no cell is lost to underflow and a wrongly discounted cell can
+///   recover when later measurements favour it.
+/// * **Measurement update**: `ln p_i += ln p(z | known, centre_i)` over all
+///   cells with one [`TrackingModel::log_likelihood_batch`] call on the
+///   cached centres, then log-sum-exp normalisation. A NaN or `+∞`
+///   log-likelihood is an [`Error::NonFinite`]; `−∞` (impossible) is
+///   allowed, but not for every cell ([`Error::DegenerateBelief`]). On
+///   error in this step the belief is left as it was before it.
+///
+/// Both steps reuse scratch buffers held by the filter, so
+/// updates after the first allocate nothing proportional to the grid.
+///
+/// # Example
+///
+/// ```
+/// use std::sync::Arc;
+/// use nalgebra::{DVector, dvector};
+/// use slag_core::belief::{BayesFilter, Belief, Grid, HistogramBelief, HistogramFilter, TrackingModel, Transition};
+/// use slag_core::model::StateLayout;
+///
+/// /// Range from a sensor at `known[0]` to a wall at `w[0]`, noise σ = 1 cm.
+/// struct Wall;
+/// impl TrackingModel for Wall {
+///     fn layout(&self) -> StateLayout { StateLayout::new(1, 1) }
+///     fn expected_observation(&self, known: &[f64], w: &[f64]) -> slag_core::Result<DVector<f64>> {
+///         Ok(dvector![w[0] - known[0]])
+///     }
+///     fn log_likelihood(&self, known: &[f64], w: &[f64], z: &[f64]) -> slag_core::Result<f64> {
+///         let r = (z[0] - (w[0] - known[0])) / 0.01;
+///         Ok(-0.5 * r * r)
+///     }
+/// }
+///
+/// let grid = Arc::new(Grid::new(vec![0.0], vec![1.0], vec![100]).unwrap());
+/// let filter = HistogramFilter::new(Wall, grid.clone()).unwrap();
+/// let mut belief = HistogramBelief::uniform(grid);
+/// let q = [0.2];
+/// let step = Transition { known_before: &q, action: &[0.0], known_after: &q };
+/// filter.update(&mut belief, &step, &[0.405]).unwrap(); // the wall is 0.405 ahead
+/// assert!((belief.mode()[0] - 0.605).abs() < 1e-9);
+/// assert!(belief.ball_probability(&[0.605], 0.03) > 0.95);
+/// ```
+#[derive(Debug)]
+pub struct HistogramFilter<M> {
+    model: M,
+    grid: Arc<Grid>,
+    /// Every cell centre, row-major, in flat-index order.
+    centres: Vec<f64>,
+    scratch: Mutex<Scratch>,
+}
+
+/// Buffers reused across process updates.
+#[derive(Debug, Default)]
+struct Scratch {
+    moved: Vec<f64>,
+    mass: Vec<f64>,
+    spare: Vec<f64>,
+    splat: SplatScratch,
+    /// Log-likelihood of every cell.
+    ll: Vec<f64>,
+    /// The process noise the kernels were built for.
+    noise: Option<(Vec<f64>, Vec<BlurKernel>)>,
+}
+
+impl<M: Clone> Clone for HistogramFilter<M> {
+    fn clone(&self) -> Self {
+        Self {
+            model: self.model.clone(),
+            grid: self.grid.clone(),
+            centres: self.centres.clone(),
+            scratch: Mutex::default(),
+        }
+    }
+}
+
+impl<M: TrackingModel> HistogramFilter<M> {
+    /// A filter for beliefs on `grid`. Errors unless the grid's dimension
+    /// is the model's uncertain dimension.
+    pub fn new(model: M, grid: Arc<Grid>) -> Result<Self> {
+        check_len(
+            "grid dimension (the tracking model's uncertain dimension)",
+            model.layout().uncertain,
+            grid.dim(),
+        )?;
+        let centres = grid.all_centres();
+        Ok(Self {
+            model,
+            grid,
+            centres,
+            scratch: Mutex::default(),
+        })
+    }
+
+    /// The tracking model.
+    pub fn model(&self) -> &M {
+        &self.model
+    }
+
+    /// The grid this filter's beliefs live on.
+    pub fn grid(&self) -> &Arc<Grid> {
+        &self.grid
+    }
+
+    /// Every cell centre, row-major (`cell_count × dim`), in flat-index order.
+    pub fn centres(&self) -> &[f64] {
+        &self.centres
+    }
+
+    /// The process update alone. Returns whether the world moved (if not,
+    /// the belief is unchanged). On error the belief is unchanged.
+    pub fn predict(
+        &self,
+        belief: &mut HistogramBelief,
+        transition: &Transition<'_>,
+    ) -> Result<bool> {
+        self.check_belief(belief)?;
+        self.check_transition(transition)?;
+        self.with_scratch(|s| self.predict_with(belief, transition, s))
+    }
+
+    fn predict_with(
+        &self,
+        belief: &mut HistogramBelief,
+        transition: &Transition<'_>,
+        s: &mut Scratch,
+    ) -> Result<bool> {
+        let n = self.grid.cell_count();
+        let d = self.grid.dim();
+        s.moved.clear();
+        s.moved.extend_from_slice(&self.centres);
+        let mut any_moved = false;
+        for (centre, out) in self
+            .centres
+            .chunks_exact(d)
+            .zip(s.moved.chunks_exact_mut(d))
+        {
+            if self.model.propagate(transition, centre, out)? {
+                any_moved = true;
+            }
+        }
+        if !any_moved {
+            return Ok(false);
+        }
+        check_finite(
+            "uncertain state returned by the tracking model's propagate",
+            &s.moved,
+        )?;
+        s.mass.resize(n, 0.0);
+        s.spare.resize(n, 0.0);
+        let p_max = belief.p.iter().fold(0.0_f64, |m, &v| m.max(v));
+        let cutoff = p_max * PROCESS_RELATIVE_FLOOR;
+        splat(
+            &self.grid,
+            &s.moved,
+            &belief.p,
+            cutoff,
+            &mut s.mass,
+            &mut s.splat,
+        );
+        if let Some(std) = self.model.process_noise_std() {
+            if s.noise.as_ref().is_none_or(|(cached, _)| *cached != std) {
+                let kernels = blur_kernels(&self.grid, &std)?;
+                s.noise = Some((std, kernels));
+            }
+            if let Some((_, kernels)) = &s.noise {
+                for kernel in kernels {
+                    blur_axis(&self.grid, kernel, &s.mass, &mut s.spare);
+                    std::mem::swap(&mut s.mass, &mut s.spare);
+                }
+            }
+        }
+        let max = s.mass.iter().fold(0.0_f64, |m, &v| m.max(v));
+        if !(max > 0.0 && max.is_finite()) {
+            return Err(Error::DegenerateBelief {
+                reason: "histogram process update left no finite mass".into(),
+            });
+        }
+        let floor = (max * PROCESS_RELATIVE_FLOOR).ln();
+        for (l, &m) in belief.log_p.iter_mut().zip(&s.mass) {
+            let had_mass = *l > f64::NEG_INFINITY;
+            *l = m.ln();
+            if had_mass && *l < floor {
+                *l = floor;
+            }
+        }
+        normalise_log(
+            &mut belief.log_p,
+            &mut belief.p,
+            "histogram after the process update",
+        )?;
+        Ok(true)
+    }
+
+    /// The measurement update alone, for measurement `z` taken with the
+    /// robot at `known`. On error the belief is unchanged.
+    pub fn correct(&self, belief: &mut HistogramBelief, known: &[f64], z: &[f64]) -> Result<()> {
+        self.check_belief(belief)?;
+        self.check_measurement(known, z)?;
+        self.with_scratch(|s| self.correct_with(belief, known, z, s))
+    }
+
+    fn correct_with(
+        &self,
+        belief: &mut HistogramBelief,
+        known: &[f64],
+        z: &[f64],
+        s: &mut Scratch,
+    ) -> Result<()> {
+        s.ll.resize(self.grid.cell_count(), 0.0);
+        self.model
+            .log_likelihood_batch(known, &self.centres, z, &mut s.ll)?;
+        add_and_normalise(
+            &mut belief.log_p,
+            &s.ll,
+            &mut belief.p,
+            "histogram measurement update",
+        )
+    }
+
+    /// Runs `f` with the filter's scratch buffers (or fresh ones if another
+    /// thread holds them).
+    fn with_scratch<R>(&self, f: impl FnOnce(&mut Scratch) -> R) -> R {
+        match self.scratch.try_lock() {
+            Ok(mut guard) => f(&mut guard),
+            Err(TryLockError::Poisoned(poisoned)) => f(&mut poisoned.into_inner()),
+            Err(TryLockError::WouldBlock) => f(&mut Scratch::default()),
+        }
+    }
+
+    fn check_belief(&self, belief: &HistogramBelief) -> Result<()> {
+        if belief.same_grid(&self.grid) {
+            Ok(())
+        } else {
+            Err(Error::invalid(
+                "belief",
+                "the histogram belief lives on a different grid than the filter",
+            ))
+        }
+    }
+
+    fn check_transition(&self, transition: &Transition<'_>) -> Result<()> {
+        let known = self.model.layout().known;
+        check_len(
+            "transition known_before",
+            known,
+            transition.known_before.len(),
+        )?;
+        check_len(
+            "transition known_after",
+            known,
+            transition.known_after.len(),
+        )
+    }
+
+    /// Checks the known state's length, and `z`'s length (against the
+    /// model's expected observation at the first cell) and finiteness.
+    fn check_measurement(&self, known: &[f64], z: &[f64]) -> Result<()> {
+        check_len("known state", self.model.layout().known, known.len())?;
+        let d = self.grid.dim();
+        let first = self.centres.get(..d).unwrap_or_default();
+        let expected = self.model.expected_observation(known, first)?;
+        check_len("measurement z", expected.len(), z.len())?;
+        check_finite("measurement z", z)
+    }
+}
+
+impl<M: TrackingModel> BayesFilter for HistogramFilter<M> {
+    type Belief = HistogramBelief;
+
+    /// [`HistogramFilter::predict`] then [`HistogramFilter::correct`] at
+    /// `transition.known_after`. The measurement is checked first; if the
+    /// measurement step fails after the world moved, the process step has
+    /// already been applied.
+    fn update(
+        &self,
+        belief: &mut HistogramBelief,
+        transition: &Transition<'_>,
+        z: &[f64],
+    ) -> Result<()> {
+        self.check_belief(belief)?;
+        self.check_transition(transition)?;
+        self.check_measurement(transition.known_after, z)?;
+        self.with_scratch(|s| {
+            self.predict_with(belief, transition, s)?;
+            self.correct_with(belief, transition.known_after, z, s)
+        })
+    }
+
+    fn expected_observation(&self, known: &[f64], uncertain: &[f64]) -> Result<DVector<f64>> {
+        let layout = self.model.layout();
+        check_len("known state", layout.known, known.len())?;
+        check_len("uncertain state", layout.uncertain, uncertain.len())?;
+        self.model.expected_observation(known, uncertain)
+    }
+}

@@ -1,0 +1,134 @@
+//! The histogram's process update: splatting, boundary clamping, blur and
+//! the floor that keeps discounted cells recoverable.
+
+use super::*;
+
+/// A correlated Gaussian bump well inside a 50 × 40 grid on [0, 1]²
+/// (≥ 8 standard deviations from every edge, so no mass is clamped).
+fn bump() -> HistogramBelief {
+    let grid = Arc::new(Grid::new(vec![0.0, 0.0], vec![1.0, 1.0], vec![50, 40]).unwrap());
+    HistogramBelief::from_log_density(grid, |x| {
+        let (a, b) = ((x[0] - 0.45) / 0.04, (x[1] - 0.45) / 0.05);
+        -0.5 * (a * a + b * b - 0.6 * a * b)
+    })
+    .unwrap()
+}
+
+#[test]
+fn splatting_moves_the_mean_exactly_and_conserves_mass() {
+    let mut belief = bump();
+    let filter = HistogramFilter::new(
+        Shift {
+            dim: 2,
+            noise: None,
+        },
+        belief.grid().clone(),
+    )
+    .unwrap();
+    let (mean0, cov0) = (belief.mean(), belief.covariance());
+    // 0.3 of a bin along x (width 0.02), 1.7 bins along y (width 0.025).
+    let shift = [0.3 * 0.02, 1.7 * 0.025];
+    assert!(filter.predict(&mut belief, &moved_by(&shift)).unwrap());
+    let moved = belief.mean() - &mean0;
+    assert!(
+        (moved[0] - shift[0]).abs() < 1e-12 && (moved[1] - shift[1]).abs() < 1e-12,
+        "{moved}"
+    );
+    assert!((belief.probabilities().iter().sum::<f64>() - 1.0).abs() < 1e-12);
+    // Splatting a fractional shift spreads mass: variance grows by f(1 − f) bin².
+    let cov = belief.covariance();
+    let grow = |f: f64, w: f64| f * (1.0 - f) * w * w;
+    assert!((cov[(0, 0)] - cov0[(0, 0)] - grow(0.3, 0.02)).abs() < 1e-12);
+    assert!((cov[(1, 1)] - cov0[(1, 1)] - grow(0.7, 0.025)).abs() < 1e-12);
+}
+
+#[test]
+fn mass_leaving_the_grid_piles_up_in_the_boundary_cells() {
+    let grid = Arc::new(Grid::new(vec![0.0], vec![1.0], vec![10]).unwrap());
+    let filter = HistogramFilter::new(
+        Shift {
+            dim: 1,
+            noise: None,
+        },
+        grid.clone(),
+    )
+    .unwrap();
+    let mut belief = HistogramBelief::uniform(grid);
+    filter.predict(&mut belief, &moved_by(&[0.05])).unwrap(); // half a bin
+    let p = belief.probabilities();
+    assert!((p[0] - 0.05).abs() < 1e-15);
+    assert!(p[1..9].iter().all(|v| (v - 0.1).abs() < 1e-15));
+    assert!((p[9] - 0.15).abs() < 1e-15);
+}
+
+#[test]
+fn blur_preserves_mass_and_adds_the_process_variance() {
+    let mut belief = bump();
+    let noise = vec![0.03, 0.01]; // 1.5 bins and 0.4 bin
+    let filter = HistogramFilter::new(
+        Shift {
+            dim: 2,
+            noise: Some(noise.clone()),
+        },
+        belief.grid().clone(),
+    )
+    .unwrap();
+    let (mean0, cov0) = (belief.mean(), belief.covariance());
+    filter.predict(&mut belief, &moved_by(&[0.0, 0.0])).unwrap();
+    assert!((belief.probabilities().iter().sum::<f64>() - 1.0).abs() < 1e-12);
+    assert!((belief.mean() - mean0).amax() < 1e-12);
+    let added = belief.covariance() - cov0;
+    assert!(
+        (added[(0, 0)] - noise[0] * noise[0]).abs() < 1e-12,
+        "{added}"
+    );
+    assert!(
+        (added[(1, 1)] - noise[1] * noise[1]).abs() < 1e-12,
+        "{added}"
+    );
+    assert!(added[(0, 1)].abs() < 1e-12);
+
+    // A noise under 0.1 bin is skipped.
+    let mut belief = bump();
+    let before = belief.probabilities().to_vec();
+    let tiny = HistogramFilter::new(
+        Shift {
+            dim: 2,
+            noise: Some(vec![0.001, 0.001]),
+        },
+        belief.grid().clone(),
+    )
+    .unwrap();
+    tiny.predict(&mut belief, &moved_by(&[0.0, 0.0])).unwrap();
+    assert!(
+        belief
+            .probabilities()
+            .iter()
+            .zip(&before)
+            .all(|(a, b)| (a - b).abs() < 1e-15)
+    );
+}
+
+#[test]
+fn a_bin_far_below_the_mode_survives_motion_and_recovers() {
+    let grid = Arc::new(Grid::new(vec![0.0], vec![1.0], vec![10]).unwrap());
+    let mut log_p = vec![0.0; 10];
+    log_p[7] = -2000.0; // e^-2000: zero as a float, finite in log space
+    let mut belief = HistogramBelief::from_log_probabilities(grid.clone(), log_p).unwrap();
+    assert_eq!(belief.probabilities()[7], 0.0);
+    let filter = HistogramFilter::new(
+        Shift {
+            dim: 1,
+            noise: None,
+        },
+        grid,
+    )
+    .unwrap();
+    filter.predict(&mut belief, &moved_by(&[0.0])).unwrap();
+    assert!(belief.log_probabilities()[7].is_finite());
+    // Strong evidence for cell 7 (z at its centre, σ = 1 cm) brings it back.
+    for _ in 0..30 {
+        filter.correct(&mut belief, &[], &[0.75]).unwrap();
+    }
+    assert_eq!(belief.map_index(), 7);
+}
