@@ -33,6 +33,7 @@ fn bench(c: &mut Criterion) {
         transcription,
         weight_form: WeightForm::Log,
         sqp: &sqp,
+        region_scale: None,
     };
     let zeros = vec![dvector![0.0]; 19];
     let mut group = c.benchmark_group("step_edge_dirtran_k15_t20");

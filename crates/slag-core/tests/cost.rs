@@ -43,7 +43,7 @@ fn phi_and_gamma_match_hand_computation_on_step_edge() {
     let distance = ObservationDistance::new(&StepEdge).unwrap();
     let px = ObservationPoint::at(&StepEdge, &x, false).unwrap();
     let py = ObservationPoint::at(&StepEdge, &y, false).unwrap();
-    assert!((distance.gamma(&px, &py)[(0, 0)] - gamma).abs() < 1e-10);
+    assert!((distance.gamma(&px, &py).unwrap()[(0, 0)] - gamma).abs() < 1e-10);
     // Symmetric in its arguments, zero on the diagonal.
     assert!((distance.phi(&py, &px).unwrap() - got).abs() < 1e-18);
     assert_eq!(distance.phi(&px, &px).unwrap(), 0.0);
@@ -245,4 +245,51 @@ fn bad_inputs_are_typed_errors() {
     let err = phi(&NanObs, &dvector![0.0, 0.0], &dvector![1.0, 0.0]).unwrap_err();
     assert!(matches!(err, slag_core::Error::NonFinite { .. }), "{err}");
     let _ = StepEdge.step(&dvector![0.0, 0.0], &dvector![0.0]).unwrap();
+}
+
+#[test]
+fn region_scale_weights_the_jacobian_terms_of_gamma() {
+    // S = (0, 0.02): only the uncertain edge position has a region.
+    let scale = [0.0, 0.02];
+    let distance = ObservationDistance::new(&StepEdge)
+        .unwrap()
+        .with_region_scale(Some(&scale))
+        .unwrap();
+    let at = |v: &DVector<f64>| ObservationPoint::at(&StepEdge, v, true).unwrap();
+    let (x, y) = (dvector![0.0, 0.0], dvector![0.0, 0.02]);
+    let (hx, dx) = step_h(0.0, 0.0);
+    let (hy, dy) = step_h(0.0, 0.02);
+    // ∂h/∂e = −∂h/∂q, so H S² Hᵀ = (0.02·h_q)².
+    let gamma = 2e-4 + (0.02 * dx).powi(2) + (0.02 * dy).powi(2);
+    assert!((distance.gamma(&at(&x), &at(&y)).unwrap()[(0, 0)] - gamma).abs() < 1e-15);
+    let phi = distance.phi(&at(&x), &at(&y)).unwrap();
+    assert!((phi - 0.5 * (hx - hy).powi(2) / gamma).abs() < 1e-12 * phi);
+    // The gradient stays exact with the scale.
+    let g = distance
+        .phi_gradient(&at(&dvector![0.003, 0.0]), &at(&dvector![0.003, 0.012]))
+        .unwrap();
+    let f = |a: &DVector<f64>, b: &DVector<f64>| distance.phi(&at(a), &at(b)).unwrap();
+    let h = 1e-7;
+    let fd = (f(&dvector![0.003 + h, 0.0], &dvector![0.003, 0.012])
+        - f(&dvector![0.003 - h, 0.0], &dvector![0.003, 0.012]))
+        / (2.0 * h);
+    assert!(
+        (g.d_x[0] - fd).abs() < 1e-5 * fd.abs().max(1e-3),
+        "{} vs {fd}",
+        g.d_x[0]
+    );
+    let fd = (f(&dvector![0.003, 0.0], &dvector![0.003, 0.012 + h])
+        - f(&dvector![0.003, 0.0], &dvector![0.003, 0.012 - h]))
+        / (2.0 * h);
+    assert!(
+        (g.d_y[1] - fd).abs() < 1e-5 * fd.abs().max(1e-3),
+        "{} vs {fd}",
+        g.d_y[1]
+    );
+    // A negative or NaN length is a typed error naming the component.
+    let err = ObservationDistance::new(&StepEdge)
+        .unwrap()
+        .with_region_scale(Some(&[0.0, -1.0]))
+        .unwrap_err();
+    assert!(err.to_string().contains("region_scale[1]"), "{err}");
 }

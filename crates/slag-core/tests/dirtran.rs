@@ -43,6 +43,7 @@ fn request<'a>(
         transcription,
         weight_form: form,
         sqp,
+        region_scale: None,
     }
 }
 

@@ -45,6 +45,7 @@ pub mod contingency;
 pub mod error;
 pub mod geometry;
 pub mod laser;
+pub mod robot;
 pub mod world;
 
 pub use config::{

@@ -72,6 +72,13 @@ where
         Ok(Self { planner, settings })
     }
 
+    /// Also starts each goal-directed solve from `seeds`' sequences (see
+    /// [`PlanSeeds`](crate::planner::PlanSeeds)).
+    pub fn with_seeds(mut self, seeds: &'a dyn crate::planner::PlanSeeds) -> Self {
+        self.planner = self.planner.with_seeds(seeds);
+        self
+    }
+
     /// The planner.
     pub fn planner(&self) -> &Planner<'a, D, O, G, F> {
         &self.planner

@@ -8,6 +8,15 @@
 //! J = (1/k) Σ_i (w^i_T)² + α Σ_t u_tᵀ u_t
 //! ```
 //!
+//! `Γ`'s `H Hᵀ` terms implicitly give the region around each sample a unit
+//! covariance in the state's units. [`ObservationDistance::with_region_scale`]
+//! makes that region explicit, `Γ = 2Q + H S² Hᵀ + …` with `S` a diagonal of
+//! per-component lengths: the paper's formula is `S = I`; a range sensor
+//! over metre-scale states needs `S` of the belief's resolution, or `H Hᵀ`
+//! (≥ 1 for a range that moves one-for-one with a box) swamps `Q` and no
+//! plan looks informative. A known component (the robot's own state) gets
+//! length 0: there is no region to discount along it.
+//!
 //! Weights are carried as logarithms (`ℓ = ln w`) so that a sample that a
 //! plan separates well (`w ≈ 10⁻³⁰⁰`) does not underflow to an exact zero.
 
@@ -72,6 +81,8 @@ impl ObservationPoint {
 #[derive(Clone, Debug)]
 pub struct ObservationDistance {
     two_q: DMatrix<f64>,
+    /// `S²` per state component; `None` is `S = I`.
+    region_scale2: Option<DVector<f64>>,
 }
 
 /// `φ(x, y)` with its gradients with respect to both states.
@@ -90,12 +101,55 @@ impl ObservationDistance {
     pub fn new<O: Observation + ?Sized>(obs: &O) -> Result<Self> {
         let q = obs.noise_covariance();
         validate_covariance("observation noise covariance Q", &q, obs.observation_dim())?;
-        Ok(Self { two_q: 2.0 * q })
+        Ok(Self {
+            two_q: 2.0 * q,
+            region_scale2: None,
+        })
     }
 
-    /// `Γ(x, y) = 2Q + H(x)H(x)ᵀ + H(y)H(y)ᵀ`.
-    pub fn gamma(&self, x: &ObservationPoint, y: &ObservationPoint) -> DMatrix<f64> {
-        &self.two_q + &x.jacobian * x.jacobian.transpose() + &y.jacobian * y.jacobian.transpose()
+    /// Uses `Γ = 2Q + H S² Hᵀ + …` with `S = diag(scale)` (one finite,
+    /// non-negative length per state component; `None` restores `S = I`).
+    pub fn with_region_scale(mut self, scale: Option<&[f64]>) -> Result<Self> {
+        self.region_scale2 = match scale {
+            None => None,
+            Some(scale) => {
+                if let Some(j) = scale.iter().position(|v| !(v.is_finite() && *v >= 0.0)) {
+                    return Err(Error::invalid(
+                        format!("region_scale[{j}]"),
+                        format!("need a finite length ≥ 0, got {}", scale[j]),
+                    ));
+                }
+                Some(DVector::from_iterator(
+                    scale.len(),
+                    scale.iter().map(|v| v * v),
+                ))
+            }
+        };
+        Ok(self)
+    }
+
+    /// `H S² Hᵀ` for one point.
+    fn spread(&self, p: &ObservationPoint) -> Result<DMatrix<f64>> {
+        match &self.region_scale2 {
+            None => Ok(&p.jacobian * p.jacobian.transpose()),
+            Some(s2) => {
+                check_len(
+                    "region_scale (one per state component)",
+                    p.jacobian.ncols(),
+                    s2.len(),
+                )?;
+                let mut hs = p.jacobian.clone();
+                for (j, mut col) in hs.column_iter_mut().enumerate() {
+                    col *= s2[j];
+                }
+                Ok(hs * p.jacobian.transpose())
+            }
+        }
+    }
+
+    /// `Γ(x, y) = 2Q + H(x) S² H(x)ᵀ + H(y) S² H(y)ᵀ` (`S = I` unless set).
+    pub fn gamma(&self, x: &ObservationPoint, y: &ObservationPoint) -> Result<DMatrix<f64>> {
+        Ok(&self.two_q + self.spread(x)? + self.spread(y)?)
     }
 
     /// `Γ⁻¹ (h(x) − h(y))` and `h(x) − h(y)`.
@@ -106,7 +160,7 @@ impl ObservationDistance {
     ) -> Result<(DVector<f64>, DVector<f64>)> {
         let d = &x.h - &y.h;
         let chol = self
-            .gamma(x, y)
+            .gamma(x, y)?
             .cholesky()
             .ok_or_else(|| Error::NotPositiveDefinite {
                 what: "Γ(x, y) = 2Q + H(x)H(x)ᵀ + H(y)H(y)ᵀ".into(),
@@ -122,8 +176,8 @@ impl ObservationDistance {
     }
 
     /// `φ(x, y)` and its exact gradients, including the dependence of `Γ` on
-    /// the states (`∂Γ/∂x_j = D_j Hᵀ + H D_jᵀ` with `D_j = ∂H/∂x_j`), so
-    /// both points need their Jacobian derivatives.
+    /// the states (`∂Γ/∂x_j = D_j S² Hᵀ + H S² D_jᵀ` with `D_j = ∂H/∂x_j`),
+    /// so both points need their Jacobian derivatives.
     pub fn phi_gradient(&self, x: &ObservationPoint, y: &ObservationPoint) -> Result<PhiGradient> {
         let (s, d) = self.whitened_difference(x, y)?;
         let value = 0.5 * d.dot(&s);
@@ -135,9 +189,13 @@ impl ObservationDistance {
                 )
             })?;
             let hts = p.jacobian.transpose() * &s;
+            let weighted = match &self.region_scale2 {
+                None => hts.clone(),
+                Some(s2) => hts.component_mul(s2),
+            };
             let mut g = sign * &hts;
             for (j, dj) in derivs.iter().enumerate() {
-                g[j] -= (dj.transpose() * &s).dot(&hts);
+                g[j] -= (dj.transpose() * &s).dot(&weighted);
             }
             Ok(g)
         };
@@ -191,6 +249,30 @@ where
     D: Dynamics + ?Sized,
     O: Observation + ?Sized,
 {
+    evaluate_plan_with(
+        dynamics,
+        obs,
+        &ObservationDistance::new(obs)?,
+        samples,
+        actions,
+        alpha,
+    )
+}
+
+/// [`evaluate_plan`] with a given [`ObservationDistance`] (e.g. with a
+/// region scale).
+pub fn evaluate_plan_with<D, O>(
+    dynamics: &D,
+    obs: &O,
+    distance: &ObservationDistance,
+    samples: &[DVector<f64>],
+    actions: &[DVector<f64>],
+    alpha: f64,
+) -> Result<PlanEvaluation>
+where
+    D: Dynamics + ?Sized,
+    O: Observation + ?Sized,
+{
     let n = dynamics.layout().dim();
     let m = dynamics.action_dim();
     if samples.is_empty() {
@@ -202,7 +284,6 @@ where
     for (t, u) in actions.iter().enumerate() {
         check_len(&format!("actions[{t}]"), m, u.len())?;
     }
-    let distance = ObservationDistance::new(obs)?;
     let k = samples.len();
     let mut states = Vec::with_capacity(k);
     for s in samples {

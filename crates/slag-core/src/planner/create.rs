@@ -9,6 +9,16 @@ use crate::model::{Dynamics, Goal, Observation, StateLayout};
 use crate::planner::PlannerSettings;
 use crate::planner::solve::{DirTranRequest, DirTranSolution, solve_dirtran};
 
+/// Starting action sequences for the goal-directed solve, from the user's
+/// knowledge of the domain (a sweep, a push). The SQP is a local method:
+/// [`Planner::create_plan`] solves from each seed as well as from the
+/// default start and keeps the converged plan with the lowest `J`.
+pub trait PlanSeeds {
+    /// Action sequences (each `horizon − 1` long) to start from, for these
+    /// whole-state samples (`[0]` the hypothesis).
+    fn seeds(&self, samples: &[DVector<f64>], horizon: usize) -> Vec<Vec<DVector<f64>>>;
+}
+
 /// The models a planner works with: planning dynamics, planning
 /// observation, goal, and the Bayes filter that tracks the belief.
 pub struct Planner<'a, D: ?Sized, O: ?Sized, G: ?Sized, F> {
@@ -20,6 +30,7 @@ pub struct Planner<'a, D: ?Sized, O: ?Sized, G: ?Sized, F> {
     pub goal: &'a G,
     /// The Bayes filter `G(b, u, z)`.
     pub filter: &'a F,
+    seeds: Option<&'a dyn PlanSeeds>,
     settings: PlannerSettings,
 }
 
@@ -121,8 +132,15 @@ where
             observation,
             goal,
             filter,
+            seeds: None,
             settings,
         })
+    }
+
+    /// Also starts each goal-directed solve from `seeds`' sequences.
+    pub fn with_seeds(mut self, seeds: &'a dyn PlanSeeds) -> Self {
+        self.seeds = Some(seeds);
+        self
     }
 
     /// The settings.
@@ -166,6 +184,7 @@ where
             transcription: self.settings.transcription,
             weight_form: self.settings.weight_form,
             sqp: &self.settings.sqp,
+            region_scale: self.settings.region_scale.as_deref(),
         }
     }
 
@@ -220,7 +239,21 @@ where
         let steps = self.settings.horizon - 1;
         let zeros = vec![DVector::zeros(self.dynamics.action_dim()); steps];
         let start = initial_actions.unwrap_or(&zeros);
-        let goal_solve = solve_dirtran(&self.request(&samples, Some(self.goal)), start)?;
+        let request = self.request(&samples, Some(self.goal));
+        let mut goal_solve = solve_dirtran(&request, start)?;
+        if let Some(seeds) = self.seeds {
+            for seed in seeds.seeds(&samples, self.settings.horizon) {
+                let candidate = solve_dirtran(&request, &seed)?;
+                let better = match (candidate.converged(), goal_solve.converged()) {
+                    (true, false) => true,
+                    (true, true) => candidate.evaluation.cost < goal_solve.evaluation.cost,
+                    _ => false,
+                };
+                if better {
+                    goal_solve = candidate;
+                }
+            }
+        }
         let mut plan = Plan {
             hypothesis: DVector::from_column_slice(layout.uncertain_part(samples[0].as_slice())),
             samples: samples.clone(),

@@ -119,6 +119,20 @@ where
         })
     }
 
+    /// Uses `Γ = 2Q + H S² Hᵀ + …` with `S = diag(scale)` (see
+    /// [`ObservationDistance::with_region_scale`]); `None` is the paper's `S = I`.
+    pub fn with_region_scale(mut self, scale: Option<&[f64]>) -> Result<Self> {
+        if let Some(scale) = scale {
+            check_len(
+                "region_scale (one per state component)",
+                self.n,
+                scale.len(),
+            )?;
+        }
+        self.distance = self.distance.with_region_scale(scale)?;
+        Ok(self)
+    }
+
     /// Variables per step: `u_t`, `k` states, `k − 1` weights.
     fn block(&self) -> usize {
         self.m + self.k * self.n + self.k - 1

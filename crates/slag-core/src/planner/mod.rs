@@ -11,7 +11,7 @@ mod solve;
 mod world;
 
 pub use controller::{Controller, RunSummary, Termination};
-pub use create::{Plan, Planner, goal_probability};
+pub use create::{Plan, PlanSeeds, Planner, goal_probability};
 pub use dirtran::{DirectTranscription, WeightForm};
 pub use settings::{ControllerSettings, DivergenceTest, PlannerSettings};
 pub use shooting::ShootingTranscription;

@@ -35,6 +35,12 @@ pub struct PlannerSettings {
     /// the goal constraint (Algorithm 2, steps 3–5). Default `true`; the
     /// paper's hardware run used `false` (always goal-directed).
     pub information_plans: bool,
+    /// Per-state-component lengths `S` of the region about each sample in
+    /// the cost's `Γ = 2Q + H S² Hᵀ + …` (one per component of the whole
+    /// state, known part first; 0 for known components). Default `None`:
+    /// the paper's `S = I`, right for step-edge; range sensors over
+    /// metre-scale states need the belief's resolution here.
+    pub region_scale: Option<Vec<f64>>,
     /// Settings of the SQP solver used for each direct transcription.
     pub sqp: SqpSettings,
 }
@@ -49,6 +55,7 @@ impl Default for PlannerSettings {
             transcription: Transcription::Shooting,
             weight_form: WeightForm::Log,
             information_plans: true,
+            region_scale: None,
             sqp: SqpSettings::default(),
         }
     }

@@ -108,6 +108,20 @@ where
         })
     }
 
+    /// Uses `Γ = 2Q + H S² Hᵀ + …` with `S = diag(scale)` (see
+    /// [`ObservationDistance::with_region_scale`]); `None` is the paper's `S = I`.
+    pub fn with_region_scale(mut self, scale: Option<&[f64]>) -> Result<Self> {
+        if let Some(scale) = scale {
+            check_len(
+                "region_scale (one per state component)",
+                self.n,
+                scale.len(),
+            )?;
+        }
+        self.distance = self.distance.with_region_scale(scale)?;
+        Ok(self)
+    }
+
     /// The actions as one flat vector (the starting point of a solve),
     /// clipped into the bounds.
     pub fn initial_point(&self, actions: &[DVector<f64>]) -> Result<Vec<f64>> {

@@ -5,7 +5,7 @@ use nalgebra::DVector;
 use crate::error::Result;
 use crate::model::{ActionBounds, Dynamics, Goal, Observation};
 use crate::nlp::{Sqp, SqpSettings, SqpSolution, SqpStatus};
-use crate::planner::cost::{PlanEvaluation, evaluate_plan};
+use crate::planner::cost::{ObservationDistance, PlanEvaluation, evaluate_plan_with};
 use crate::planner::dirtran::{DirectTranscription, WeightForm};
 use crate::planner::shooting::ShootingTranscription;
 
@@ -73,6 +73,10 @@ pub struct DirTranRequest<'a, D: ?Sized, O: ?Sized, G: ?Sized> {
     pub weight_form: WeightForm,
     /// SQP settings.
     pub sqp: &'a SqpSettings,
+    /// Per-component lengths `S` of the region about each sample in `Γ`
+    /// (`None`: the paper's `S = I`); see
+    /// [`ObservationDistance::with_region_scale`](crate::planner::cost::ObservationDistance::with_region_scale).
+    pub region_scale: Option<&'a [f64]>,
 }
 
 /// Solves `DirTran(x¹..x^k, [x_g,] T)` from `initial_actions` (`T − 1` of
@@ -100,7 +104,8 @@ where
                 request.horizon,
                 request.action_cost,
                 request.weight_form,
-            )?;
+            )?
+            .with_region_scale(request.region_scale)?;
             let y0 = problem.initial_point(initial_actions)?;
             let sqp = Sqp::new(request.sqp.clone())?.solve(&problem, &y0)?;
             let actions = problem.actions(&sqp.y);
@@ -127,7 +132,8 @@ where
                 request.samples.to_vec(),
                 request.horizon,
                 request.action_cost,
-            )?;
+            )?
+            .with_region_scale(request.region_scale)?;
             let y0 = problem.initial_point(initial_actions)?;
             let sqp = Sqp::new(request.sqp.clone())?.solve(&problem, &y0)?;
             let actions = problem.actions(&sqp.y);
@@ -135,9 +141,12 @@ where
         }
     };
     let actions: Vec<DVector<f64>> = raw_actions.iter().map(|u| bounds.clip(u)).collect();
-    let evaluation = evaluate_plan(
+    let distance =
+        ObservationDistance::new(request.observation)?.with_region_scale(request.region_scale)?;
+    let evaluation = evaluate_plan_with(
         request.dynamics,
         request.observation,
+        &distance,
         request.samples,
         &actions,
         request.action_cost,

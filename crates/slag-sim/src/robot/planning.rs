@@ -1,0 +1,220 @@
+//! The robot's smooth planning models: paddle kinematics with no-slip
+//! pushing of the occluder, a single forward-pointing laser ray, and the
+//! goal (the paddle tip on the target's front-left corner).
+//!
+//! SQP needs derivatives, so every edge and contact is softened with a
+//! length scale `L` ([`PlanningModel::smoothing_m`]): a corner becomes a
+//! logistic step `σ(a/L)`, the push `max(δ, 0)` becomes `L·softplus(δ/L)`.
+//! As `L → 0` the models tend to the exact ones (tested); `L` can be
+//! annealed between solves. The tracking model (the full scan, exact
+//! geometry) is separate.
+
+use nalgebra::{DMatrix, DVector, Point2, Vector2, dvector};
+use serde::{Deserialize, Serialize};
+
+use super::state::BeliefGeometry;
+use slag_core::Result;
+use slag_core::error::check_len;
+use slag_core::model::{ActionBounds, Dynamics, Goal, Observation, StateLayout};
+
+fn logistic(s: f64) -> f64 {
+    1.0 / (1.0 + (-s).exp())
+}
+
+/// `ln(1 + eˣ)` without overflow.
+fn softplus(x: f64) -> f64 {
+    if x > 30.0 { x } else { x.exp().ln_1p() }
+}
+
+/// Settings of the planning models that are not geometry.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct PlanningModelConfig {
+    /// Softening length `L` of edges and contacts (m). Default 0.005
+    /// (choice: half the laser's σ and below the 1.2 cm target bins).
+    pub smoothing_m: f64,
+    /// Standard deviation of the planning ray's noise (m). Default 0.01,
+    /// the laser's (choice).
+    pub ray_noise_std_m: f64,
+    /// Whether the planning dynamics let the paddle push the occluder.
+    /// Default `true`; `false` is the ablation that shows pushing is what
+    /// makes the hard contingency work.
+    pub pushing: bool,
+}
+
+impl Default for PlanningModelConfig {
+    fn default() -> Self {
+        Self {
+            smoothing_m: 0.005,
+            ray_noise_std_m: 0.01,
+            pushing: true,
+        }
+    }
+}
+
+/// The planning models over `x = (tip_x, tip_y, s, dx, dy, dθ)` with action
+/// `u = (v_x, v_y)` held for one planning step of `dt` seconds.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PlanningModel {
+    /// Converts the uncertain coordinates to world corners.
+    pub geometry: BeliefGeometry,
+    /// Duration of one planning step (s): the action is held this long.
+    pub step_s: f64,
+    /// Speed limit per axis (m/s).
+    pub max_speed_mps: f64,
+    /// How far behind the tip the laser sits (m), looking `+y`.
+    pub laser_offset_m: f64,
+    /// The laser's maximum range (m), read where the ray sees no box.
+    pub max_range_m: f64,
+    /// Half the paddle's width (m).
+    pub paddle_half_width_m: f64,
+    /// The non-geometric settings.
+    pub config: PlanningModelConfig,
+}
+
+impl PlanningModel {
+    /// The softening length `L`.
+    pub fn smoothing_m(&self) -> f64 {
+        self.config.smoothing_m
+    }
+
+    /// The laser's origin for a tip at `tip`.
+    pub fn laser_origin(&self, tip: &Point2<f64>) -> Point2<f64> {
+        tip - Vector2::new(0.0, self.laser_offset_m)
+    }
+
+    /// The smooth push: the occluder's new `(dx, dy)` after the tip moves
+    /// to `tip`, for uncertain state `w`.
+    fn pushed(&self, tip: &Point2<f64>, w: &[f64]) -> (f64, f64) {
+        if !self.config.pushing {
+            return (w[1], w[2]);
+        }
+        let l = self.smoothing_m();
+        let corner = self.geometry.occluder_corner(w);
+        let angle = self.geometry.occluder_angle(w);
+        let (along, normal) = (
+            Vector2::new(angle.cos(), angle.sin()),
+            Vector2::new(-angle.sin(), angle.cos()),
+        );
+        let rel = tip - corner;
+        let (a, depth) = (rel.dot(&along), rel.dot(&normal));
+        // On the face (left of its right corner by the paddle's half width,
+        // so the paddle does not also touch the target) and past it. The far
+        // edge is unknown, so the face is taken to go on.
+        let gate = logistic((-self.paddle_half_width_m - a) / l);
+        let push = l * softplus(depth / l) * gate;
+        // The push is along the occluder's normal, i.e. turned by dθ in the
+        // target frame.
+        (w[1] - push * w[3].sin(), w[2] + push * w[3].cos())
+    }
+
+    /// The tip after a move, stopped at the target's front face where it is
+    /// over the target (right of its corner): the planner must not count on
+    /// pushing the target, whose face line is the frame of the belief.
+    fn blocked_by_target(&self, tip: Point2<f64>, w: &[f64]) -> Point2<f64> {
+        let l = self.smoothing_m();
+        let line = &self.geometry.line;
+        let corner = self.geometry.target_corner(w);
+        let rel = tip - corner;
+        let (a, depth) = (rel.dot(&line.along()), rel.dot(&line.normal()));
+        let over = logistic((a + self.paddle_half_width_m) / l);
+        let back = over * l * softplus(depth / l);
+        tip - back * line.normal()
+    }
+
+    /// The smooth forward-ray range for tip `tip` and uncertain state `w`.
+    pub fn ray_range(&self, tip: &Point2<f64>, w: &[f64]) -> f64 {
+        let l = self.smoothing_m();
+        let o = self.laser_origin(tip);
+        let r_max = self.max_range_m;
+        let face = |corner: Point2<f64>, angle: f64| {
+            // Where the vertical ray x = o.x meets the face line.
+            let a = (o.x - corner.x) / angle.cos();
+            (a, corner.y + a * angle.sin() - o.y)
+        };
+        let (a_t, r_t) = face(self.geometry.target_corner(w), self.geometry.target_angle());
+        let (a_o, r_o) = face(
+            self.geometry.occluder_corner(w),
+            self.geometry.occluder_angle(w),
+        );
+        // Each face runs from its known corner away from the other box; its
+        // far end (the unknown width) is not modelled, so it cannot inform
+        // a plan (SCENARIO.md: a box's far edge says nothing of the corner).
+        // The ray sees the occluder left of its corner, the target right of
+        // its corner, and the far background in a gap between them. The
+        // gap's weight also fades with the gap's width, so boxes pressed
+        // together (hard case) show one continuous face instead of a spike
+        // at the shared corner; weights are normalised, so where the faces
+        // overlap under the ray the range is their average (rare: the
+        // placements keep the occluder left of the target).
+        let w_t = logistic(a_t / l);
+        let w_o = logistic(-a_o / l);
+        let gap = self.geometry.target_corner(w).x - self.geometry.occluder_corner(w).x;
+        let w_gap = (1.0 - w_t) * (1.0 - w_o) * logistic((gap - 3.0 * l) / l);
+        (w_o * r_o + w_t * r_t + w_gap * r_max) / (w_o + w_t + w_gap)
+    }
+}
+
+impl Dynamics for PlanningModel {
+    fn layout(&self) -> StateLayout {
+        StateLayout::new(2, 4)
+    }
+
+    fn action_dim(&self) -> usize {
+        2
+    }
+
+    fn step(&self, x: &DVector<f64>, u: &DVector<f64>) -> Result<DVector<f64>> {
+        check_len("box state", 6, x.len())?;
+        check_len("box action", 2, u.len())?;
+        let w = [x[2], x[3], x[4], x[5]];
+        let tip = self.blocked_by_target(
+            Point2::new(x[0] + u[0] * self.step_s, x[1] + u[1] * self.step_s),
+            &w,
+        );
+        let (dx, dy) = self.pushed(&tip, &w);
+        Ok(dvector![tip.x, tip.y, x[2], dx, dy, x[5]])
+    }
+
+    fn action_bounds(&self) -> ActionBounds {
+        ActionBounds::symmetric(2, self.max_speed_mps)
+    }
+}
+
+impl Observation for PlanningModel {
+    fn observation_dim(&self) -> usize {
+        1
+    }
+
+    fn observe(&self, x: &DVector<f64>) -> Result<DVector<f64>> {
+        check_len("box state", 6, x.len())?;
+        let tip = Point2::new(x[0], x[1]);
+        Ok(dvector![self.ray_range(&tip, &[x[2], x[3], x[4], x[5]])])
+    }
+
+    fn noise_covariance(&self) -> DMatrix<f64> {
+        DMatrix::from_element(1, 1, self.config.ray_noise_std_m.powi(2))
+    }
+}
+
+impl Goal for PlanningModel {
+    fn dim(&self) -> usize {
+        2
+    }
+
+    fn residual(&self, x: &DVector<f64>) -> Result<DVector<f64>> {
+        check_len("box state", 6, x.len())?;
+        let corner = self.geometry.target_corner(&[x[2], x[3], x[4], x[5]]);
+        Ok(dvector![x[0] - corner.x, x[1] - corner.y])
+    }
+
+    fn jacobian(&self, _x: &DVector<f64>) -> Result<DMatrix<f64>> {
+        let along = self.geometry.line.along();
+        let mut j = DMatrix::zeros(2, 6);
+        j[(0, 0)] = 1.0;
+        j[(1, 1)] = 1.0;
+        j[(0, 2)] = -along.x;
+        j[(1, 2)] = -along.y;
+        Ok(j)
+    }
+}

@@ -1,0 +1,187 @@
+//! The exact (non-smooth) pushing model of the tracking filter's process
+//! update: the paddle's front edge pushes the occluder's front face.
+//!
+//! **Model.** The paddle is a thin rectangle whose front edge (width
+//! `geometry.paddle_width_m`, centred on the tip) leads. The occluder's
+//! front face is the segment from its front-right corner `O` to
+//! `O − W f₁` (`f₁` along the face to the right, `f₂` its normal into the
+//! box; `W` = `filter.nominal_width_m`, the widths being unknown). When, at
+//! the end of a transition, the front edge lies beyond the face line
+//! (penetration `δ = (tip − O)·f₂ + (w_paddle/2)|f₂ₓ| > 0`, the deeper of
+//! the edge's two corners), within the face's extent
+//! (`(tip − O)·f₁ ∈ [−W − w_paddle/2, w_paddle/2]`), the paddle moved
+//! into the face (`(tip_after − tip_before)·f₂ > 0`) and was not already
+//! past the whole box (`δ` before the step below the nominal depth), the
+//! occluder translates by `δ f₂`: its face ends at the paddle's edge (no
+//! slip).
+//!
+//! **Left out, on purpose:** rotation (a push off the centre of friction
+//! turns the box; the model only translates it and leaves the turn to the
+//! process noise, `filter.process_noise`), pushes through the occluder's
+//! side faces, the occluder pushing the target, and any push of the target
+//! (assumed not pushed: `s` never changes).
+
+use nalgebra::{Point2, Vector2};
+use serde::{Deserialize, Serialize};
+
+use super::{BeliefGeometry, UNCERTAIN_DIM};
+use crate::config::ScenarioConfig;
+
+/// The front-face pushing model's parameters.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct PushModel {
+    /// Width of the occluder's front face the model assumes (m).
+    pub nominal_width_m: f64,
+    /// Depth of the occluder the model assumes (m): a paddle that was
+    /// already this far past the face line is beyond the box and does not
+    /// push it.
+    pub nominal_depth_m: f64,
+    /// Half the paddle's width (m).
+    pub paddle_half_width_m: f64,
+}
+
+impl PushModel {
+    /// The model of `config` (`filter.nominal_width_m`,
+    /// `filter.nominal_depth_m`, `geometry.paddle_width_m`).
+    pub fn new(config: &ScenarioConfig) -> Self {
+        let size = config.filter.nominal_size(config);
+        Self {
+            nominal_width_m: size.width_m,
+            nominal_depth_m: size.depth_m,
+            paddle_half_width_m: 0.5 * config.geometry.paddle_width_m,
+        }
+    }
+
+    /// How far the paddle's front edge with the tip at `tip` lies beyond
+    /// the front face of an occluder with front-right corner `corner` and
+    /// unit face normal `normal` (m; negative: in front of it).
+    pub fn penetration(&self, corner: &Point2<f64>, normal: &Vector2<f64>, tip: &Point2<f64>) -> f64 {
+        (tip - corner).dot(normal) + self.paddle_half_width_m * normal.x.abs()
+    }
+
+    /// The uncertain state `w = (s, dx, dy, dθ)` after the paddle tip moved
+    /// from `tip_before` to `tip_after`, or `None` when the paddle does not
+    /// push the occluder of `w` (see the module documentation). Pure:
+    /// depends on nothing but its arguments. `w` must have length 4
+    /// (`None` otherwise).
+    pub fn push(
+        &self,
+        geometry: &BeliefGeometry,
+        w: &[f64],
+        tip_before: &Point2<f64>,
+        tip_after: &Point2<f64>,
+    ) -> Option<[f64; UNCERTAIN_DIM]> {
+        let &[s, dx, dy, dtheta] = w else {
+            return None;
+        };
+        let corner = geometry.occluder_corner(w);
+        let angle = geometry.occluder_angle(w);
+        let along = Vector2::new(angle.cos(), angle.sin());
+        let normal = Vector2::new(-along.y, along.x);
+        let depth_after = self.penetration(&corner, &normal, tip_after);
+        if !(depth_after > 0.0) {
+            return None;
+        }
+        if !((tip_after - tip_before).dot(&normal) > 0.0) {
+            return None;
+        }
+        if self.penetration(&corner, &normal, tip_before) >= self.nominal_depth_m {
+            return None;
+        }
+        let a = (tip_after - corner).dot(&along);
+        let h = self.paddle_half_width_m;
+        if a < -self.nominal_width_m - h || a > h {
+            return None;
+        }
+        // Translate the corner by δ f₂; in the target frame (e₁, e₂) that is
+        // δ (f₂·e₁, f₂·e₂) = δ (−sin dθ, cos dθ).
+        Some([
+            s,
+            dx - depth_after * dtheta.sin(),
+            dy + depth_after * dtheta.cos(),
+            dtheta,
+        ])
+    }
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+    use crate::robot::FrontLine;
+
+    fn model() -> PushModel {
+        PushModel {
+            nominal_width_m: 0.185,
+            nominal_depth_m: 0.15,
+            paddle_half_width_m: 0.005,
+        }
+    }
+
+    fn geometry(angle: f64) -> BeliefGeometry {
+        BeliefGeometry {
+            line: FrontLine {
+                origin: Point2::new(0.0, 0.35),
+                angle_rad: angle,
+            },
+        }
+    }
+
+    #[test]
+    fn straight_push_moves_the_face_to_the_paddle_edge() {
+        let g = geometry(0.0);
+        // Occluder corner at (-0.02, 0.33): face line y = 0.33, spanning
+        // x in [-0.205, -0.02].
+        let w = [0.0, -0.02, -0.02, 0.0];
+        let before = Point2::new(-0.1, 0.328);
+        let after = Point2::new(-0.1, 0.333);
+        let pushed = model().push(&g, &w, &before, &after).unwrap();
+        assert!((pushed[2] - (-0.017)).abs() < 1e-12, "{pushed:?}");
+        assert_eq!((pushed[0], pushed[1], pushed[3]), (0.0, -0.02, 0.0));
+        assert!((g.occluder_corner(&pushed).y - after.y).abs() < 1e-12);
+    }
+
+    #[test]
+    fn no_push_beside_the_face_when_retreating_or_short() {
+        let g = geometry(0.0);
+        let w = [0.0, -0.02, -0.02, 0.0];
+        let m = model();
+        // Right of the corner (beyond half a paddle width).
+        let (b, a) = (Point2::new(-0.01, 0.328), Point2::new(-0.01, 0.333));
+        assert!(m.push(&g, &w, &b, &a).is_none());
+        // Left of the nominal width.
+        let (b, a) = (Point2::new(-0.22, 0.328), Point2::new(-0.22, 0.333));
+        assert!(m.push(&g, &w, &b, &a).is_none());
+        // Not reaching the face.
+        let (b, a) = (Point2::new(-0.1, 0.32), Point2::new(-0.1, 0.325));
+        assert!(m.push(&g, &w, &b, &a).is_none());
+        // Moving away from it.
+        let (b, a) = (Point2::new(-0.1, 0.336), Point2::new(-0.1, 0.332));
+        assert!(m.push(&g, &w, &b, &a).is_none());
+        assert!(m.push(&g, &w[..3], &b, &a).is_none());
+    }
+
+    #[test]
+    fn tilted_face_is_pushed_along_its_normal_by_the_deeper_corner() {
+        let g = geometry(0.1);
+        let w = [0.01, -0.05, 0.0, 0.05];
+        let m = model();
+        let corner = g.occluder_corner(&w);
+        let angle = g.occluder_angle(&w);
+        let along = Vector2::new(angle.cos(), angle.sin());
+        let normal = Vector2::new(-along.y, along.x);
+        let on_face = corner - 0.06 * along;
+        let before = on_face - 0.004 * Vector2::y();
+        let after = on_face + 0.003 * Vector2::y();
+        let pushed = m.push(&g, &w, &before, &after).unwrap();
+        let moved = g.occluder_corner(&pushed) - corner;
+        // Parallel to the normal, by the edge's penetration.
+        assert!(moved.perp(&normal).abs() < 1e-12);
+        let depth = m.penetration(&corner, &normal, &after);
+        assert!((moved.norm() - depth).abs() < 1e-12);
+        // Afterwards the edge touches the face.
+        assert!(m.penetration(&g.occluder_corner(&pushed), &normal, &after).abs() < 1e-12);
+        assert_eq!(pushed[3], w[3]);
+        assert_eq!(pushed[0], w[0]);
+    }
+}
