@@ -57,6 +57,31 @@ pub enum SimError {
         /// What went wrong.
         reason: String,
     },
+    /// slag-core failed (the planner, the filter); the message says why.
+    #[error("planning or filtering failed: {reason}")]
+    Planning {
+        /// slag-core's error message.
+        reason: String,
+    },
+}
+
+/// A slag-core error (planning, filtering) as a [`SimError`]: a simulator
+/// error that travelled through slag-core as `Error::Model` comes back as
+/// itself; anything else becomes [`SimError::Planning`] with its message.
+impl From<slag_core::Error> for SimError {
+    fn from(error: slag_core::Error) -> Self {
+        match error {
+            slag_core::Error::Model { source, .. } => match source.downcast::<SimError>() {
+                Ok(sim) => *sim,
+                Err(other) => SimError::Planning {
+                    reason: other.to_string(),
+                },
+            },
+            other => SimError::Planning {
+                reason: other.to_string(),
+            },
+        }
+    }
 }
 
 impl SimError {

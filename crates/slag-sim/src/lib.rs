@@ -46,6 +46,7 @@ pub mod error;
 pub mod geometry;
 pub mod laser;
 pub mod robot;
+// pub mod trial; (enabled once robot::BoxTracking lands)
 pub mod world;
 
 pub use config::{

@@ -1,0 +1,94 @@
+//! The planner's part of a box trial's configuration.
+
+use serde::{Deserialize, Serialize};
+use slag_core::planner::{ControllerSettings, DivergenceTest, PlannerSettings};
+
+use crate::error::SimError;
+use crate::robot::PlanningModelConfig;
+
+/// How the robot plans in a box trial (`[planner]` in TOML).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct BoxPlannerConfig {
+    /// The re-planning controller. Defaults: k = 15 (paper), ω = 0.5
+    /// (paper), plans always goal-directed (paper's hardware run), the
+    /// hypothesis-ratio divergence test at 0.8 (paper's hardware run),
+    /// r = 0.01 m, T = 20 knots, α = 0.5, the region scale of `Γ` set to the
+    /// belief's bin widths (choices).
+    pub controller: ControllerSettings,
+    /// The smooth planning models.
+    pub model: PlanningModelConfig,
+    /// Control steps (each with a scan and a filter update) per planning
+    /// step: the planner's step is `action_repeat × control.dt_s`.
+    /// Default 5 (choice: a 20-knot plan then spans 9.5 s, enough to reach
+    /// the corner 0.35 m away at 0.05 m/s).
+    pub action_repeat: usize,
+    /// Start each goal-directed SQP from the straight, sweep and push
+    /// templates as well. Default `true`.
+    pub seeds: bool,
+}
+
+impl Default for BoxPlannerConfig {
+    fn default() -> Self {
+        Self {
+            controller: ControllerSettings {
+                planner: PlannerSettings {
+                    samples: 15,
+                    horizon: 20,
+                    action_cost: 0.5,
+                    information_plans: false,
+                    region_scale: Some(vec![0.0, 0.0, 0.012, 0.024, 0.024, 0.036]),
+                    ..PlannerSettings::default()
+                },
+                goal_radius: 0.01,
+                goal_probability: 0.5,
+                divergence: DivergenceTest::HypothesisRatio { threshold: 0.8 },
+                min_information: 0.05,
+                max_updates: 400,
+                max_plans: 40,
+            },
+            model: PlanningModelConfig::default(),
+            action_repeat: 5,
+            seeds: true,
+        }
+    }
+}
+
+impl BoxPlannerConfig {
+    /// Checks every field, naming the first bad one (`planner.…`).
+    pub fn validate(&self) -> Result<(), SimError> {
+        self.controller
+            .validate()
+            .map_err(|e| match e {
+                slag_core::Error::InvalidArgument { field, reason } => {
+                    SimError::invalid_config(format!("planner.controller.{field}"), reason)
+                }
+                other => SimError::invalid_config("planner.controller", other.to_string()),
+            })?;
+        if let Some(scale) = &self.controller.planner.region_scale
+            && scale.len() != 6
+        {
+            return Err(SimError::invalid_config(
+                "planner.controller.planner.region_scale",
+                format!("need 6 lengths (tip x, tip y, s, dx, dy, dθ), got {}", scale.len()),
+            ));
+        }
+        if self.action_repeat == 0 {
+            return Err(SimError::invalid_config("planner.action_repeat", "need at least 1"));
+        }
+        let m = &self.model;
+        if !(m.smoothing_m.is_finite() && m.smoothing_m > 0.0) {
+            return Err(SimError::invalid_config(
+                "planner.model.smoothing_m",
+                format!("need a length > 0, got {}", m.smoothing_m),
+            ));
+        }
+        if !(m.ray_noise_std_m.is_finite() && m.ray_noise_std_m > 0.0) {
+            return Err(SimError::invalid_config(
+                "planner.model.ray_noise_std_m",
+                format!("need a length > 0, got {}", m.ray_noise_std_m),
+            ));
+        }
+        Ok(())
+    }
+}

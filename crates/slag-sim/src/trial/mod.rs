@@ -1,0 +1,153 @@
+//! A box trial: the paper's experiment, one seed at a time.
+//!
+//! [`run_trial`] draws the scene, lets the robot take a first scan, fit
+//! the target's front face (RANSAC) and set up its 4-D histogram filter,
+//! then runs slag-core's re-planning controller with the smooth planning
+//! models until the belief is confident the paddle tip is on the corner.
+//! The result is a pure function of the configuration and the seed (the
+//! wall times aside).
+
+mod config;
+mod record;
+mod result;
+mod world;
+
+pub use config::BoxPlannerConfig;
+pub use result::{PlanRecord, TrialResult, TrialSummary, UpdateRecord, WallTime};
+pub use world::{BoxWorld, StepTruth};
+
+use std::time::Instant;
+
+use nalgebra::Point2;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+use slag_core::belief::{BayesFilter, HistogramBelief, HistogramFilter};
+use slag_core::planner::{Controller, World};
+
+use crate::config::ScenarioConfig;
+use crate::contingency::{Contingency, sample_scene};
+use crate::error::SimError;
+use crate::robot::{BeliefGeometry, BoxSeeds, BoxTracking, PlanningModel, fit_front_line};
+use crate::world::PhysicsWorld;
+use record::{Recorder, TimedFilter};
+
+/// A whole trial's configuration: the scenario and the planner.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct TrialConfig {
+    /// The world, the sensor, the filter.
+    #[serde(flatten)]
+    pub scenario: ScenarioConfig,
+    /// The planner.
+    pub planner: BoxPlannerConfig,
+}
+
+impl TrialConfig {
+    /// Checks every field, naming the first bad one.
+    pub fn validate(&self) -> Result<(), SimError> {
+        self.scenario.validate()?;
+        self.planner.validate()
+    }
+}
+
+/// Runs trial `seed` of `contingency`: scene, physics parameters, laser
+/// noise and the planner's sampling each from their own stream of
+/// `ChaCha8(seed)`, so the trace depends on nothing else.
+pub fn run_trial(config: &TrialConfig, contingency: Contingency, seed: u64) -> Result<TrialResult, SimError> {
+    config.validate()?;
+    let started = Instant::now();
+    let stream = |s: u64| {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        rng.set_stream(s);
+        rng
+    };
+    let scenario = &config.scenario;
+    let scene = sample_scene(scenario, contingency, &mut stream(0))?;
+    let physics = PhysicsWorld::new(scenario, &scene)?;
+    let mut world = BoxWorld::new(physics, stream(1), config.planner.action_repeat);
+
+    // Initial perception: RANSAC on the first scan fixes the frame.
+    let first = world.scan();
+    let laser_origin = world.physics().laser_origin();
+    let scan = crate::laser::Scan {
+        ranges: first.clone(),
+        angles: world.physics().laser().angles().to_vec(),
+    };
+    let line = fit_front_line(&scan, &laser_origin, scenario)?;
+    let geometry = BeliefGeometry { line };
+    let tracking = BoxTracking::new(scenario, geometry)?;
+    let grid = std::sync::Arc::new(scenario.filter.grid.to_grid()?);
+    let filter = TimedFilter::new(HistogramFilter::new(tracking, grid.clone()).map_err(SimError::from)?);
+    let mut belief = HistogramBelief::uniform(grid);
+    let known = world.known_state();
+    filter
+        .inner()
+        .correct(&mut belief, known.as_slice(), &first)
+        .map_err(SimError::from)?;
+
+    let model = PlanningModel {
+        geometry,
+        step_s: scenario.control.dt_s * config.planner.action_repeat as f64,
+        max_speed_mps: scenario.control.max_speed_mps,
+        laser_offset_m: scenario.laser.mount_offset_m,
+        max_range_m: scenario.laser.max_range_m,
+        paddle_half_width_m: 0.5 * scenario.geometry.paddle_width_m,
+        config: config.planner.model.clone(),
+    };
+    let seeds = BoxSeeds {
+        model: &model,
+        push_depth_m: 0.03,
+        sweep_half_width_m: 0.06,
+    };
+    let mut controller =
+        Controller::new(&model, &model, &model, &filter, config.planner.controller.clone()).map_err(SimError::from)?;
+    if config.planner.seeds {
+        controller = controller.with_seeds(&seeds);
+    }
+    let mut recorder = Recorder::new(config.planner.controller.goal_radius);
+    recorder.record_initial(&belief, &model, known.as_slice(), &first)?;
+    let mut planner_rng = stream(2);
+    let summary = controller
+        .run(belief, &mut world, &mut recorder, &mut planner_rng)
+        .map_err(SimError::from)?;
+
+    let truth = world.physics().truth();
+    let tip: Point2<f64> = truth.paddle_tip;
+    let final_error_m = (tip - truth.target.corner).norm();
+    let mut trace = recorder.trace;
+    for (record, step) in trace.iter_mut().skip(1).zip(&world.truth) {
+        let map_corner = geometry.target_corner(&record.map);
+        record.map_error_m = (map_corner - step.target_corner).norm();
+    }
+    if let Some(first) = trace.first_mut() {
+        let map_corner = geometry.target_corner(&first.map);
+        first.map_error_m = (map_corner - scene.target.corner).norm();
+    }
+    let total_s = started.elapsed().as_secs_f64();
+    let filtering_s = filter.elapsed().as_secs_f64();
+    let physics_s = world.physics_time.as_secs_f64();
+    let replans = summary.plans.saturating_sub(1);
+    let pushes = world.pushes();
+    Ok(TrialResult {
+        trace,
+        plans: recorder.plans,
+        summary: TrialSummary {
+            contingency,
+            seed,
+            final_error_m,
+            success: final_error_m < 0.02,
+            filter_updates: summary.updates + 1,
+            replans,
+            pushes,
+            termination: summary.termination,
+            goal_probability: summary.goal_probability,
+            wall: WallTime {
+                filtering_s,
+                planning_s: (total_s - filtering_s - physics_s).max(0.0),
+                physics_s,
+                total_s,
+            },
+        },
+    })
+}

@@ -1,0 +1,102 @@
+//! What a box trial reports: a trace per filter update, a record per plan
+//! and a summary.
+
+use serde::{Deserialize, Serialize};
+use slag_core::nlp::SqpStatus;
+use slag_core::planner::{PlanEnd, Termination};
+
+use crate::contingency::Contingency;
+
+/// One filter update.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct UpdateRecord {
+    /// 1-based filter-update count (the first scan, before any motion, is 1).
+    pub update: usize,
+    /// Distance between the target corner implied by the MAP estimate and
+    /// the true corner (m).
+    pub map_error_m: f64,
+    /// `Θ(b, r, x_g)` after the update.
+    pub goal_probability: f64,
+    /// The MAP estimate `(s, dx, dy, dθ)`.
+    pub map: [f64; 4],
+    /// The hypothesis of the plan being executed (the MAP when it was made).
+    pub hypothesis: Option<[f64; 4]>,
+    /// The paddle tip (world frame, m).
+    pub tip: [f64; 2],
+    /// The scan's ranges (m).
+    pub scan: Vec<f64>,
+}
+
+/// One plan.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PlanRecord {
+    /// 0-based plan index.
+    pub index: usize,
+    /// The filter update after which it was made.
+    pub after_update: usize,
+    /// The whole-state samples, `[0]` the hypothesis.
+    pub samples: Vec<Vec<f64>>,
+    /// The planned actions (m/s per planning step).
+    pub actions: Vec<[f64; 2]>,
+    /// The hypothesis's planned tip path (knots).
+    pub nominal_tip_path: Vec<[f64; 2]>,
+    /// `J` of the executed plan.
+    pub cost: f64,
+    /// The SQP's stop reason for the executed plan.
+    pub status: SqpStatus,
+    /// SQP iterations of the executed plan.
+    pub iterations: usize,
+    /// Why its execution ended.
+    pub end: Option<PlanEnd>,
+    /// Planning steps executed.
+    pub steps_executed: usize,
+}
+
+/// Wall-clock time of a trial, split by kind (s).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct WallTime {
+    /// Filter updates (measurement and process).
+    pub filtering_s: f64,
+    /// Planning (SQP solves and everything else in the controller).
+    pub planning_s: f64,
+    /// Physics steps and ray casting.
+    pub physics_s: f64,
+    /// The whole trial.
+    pub total_s: f64,
+}
+
+/// The summary of a trial.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TrialSummary {
+    /// The contingency.
+    pub contingency: Contingency,
+    /// The seed.
+    pub seed: u64,
+    /// Distance from the paddle tip to the true target corner at the end (m).
+    pub final_error_m: f64,
+    /// Final error below 2 cm.
+    pub success: bool,
+    /// Filter updates (scans incorporated).
+    pub filter_updates: usize,
+    /// Plans made after the first.
+    pub replans: usize,
+    /// Episodes of contact between the paddle and the occluder.
+    pub pushes: usize,
+    /// The controller's stop reason.
+    pub termination: Termination,
+    /// `Θ` at the end.
+    pub goal_probability: f64,
+    /// Time split.
+    pub wall: WallTime,
+}
+
+/// Everything a trial reports.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TrialResult {
+    /// Per filter update.
+    pub trace: Vec<UpdateRecord>,
+    /// Per plan.
+    pub plans: Vec<PlanRecord>,
+    /// The summary.
+    pub summary: TrialSummary,
+}

@@ -1,0 +1,148 @@
+//! The smooth planning models against exact geometry and against rapier:
+//! as the softening length shrinks, the forward ray matches the
+//! closed-form ray–rectangle distance, and a slow centred push moves the
+//! occluder as the rapier world does.
+#![allow(clippy::unwrap_used)] // a failed unwrap is a failed test
+
+mod common;
+
+use nalgebra::{Point2, Vector2, dvector};
+use slag_core::model::{Dynamics, Goal, Observation};
+use slag_sim::robot::{BeliefGeometry, FrontLine, PlanningModel, PlanningModelConfig};
+use slag_sim::{BoxPose, BoxSize, ScenarioConfig};
+
+fn model(line: FrontLine, smoothing_m: f64) -> PlanningModel {
+    let c = ScenarioConfig::default();
+    PlanningModel {
+        geometry: BeliefGeometry { line },
+        step_s: 0.1,
+        max_speed_mps: c.control.max_speed_mps,
+        laser_offset_m: c.laser.mount_offset_m,
+        max_range_m: c.laser.max_range_m,
+        paddle_half_width_m: 0.5 * c.geometry.paddle_width_m,
+        config: PlanningModelConfig {
+            smoothing_m,
+            ..PlanningModelConfig::default()
+        },
+    }
+}
+
+/// The true front line of a target pose, with its origin at the
+/// projection of the nominal corner (as RANSAC would report it).
+fn true_line(target: &BoxPose) -> FrontLine {
+    let raw = FrontLine {
+        origin: target.corner,
+        angle_rad: target.angle_rad,
+    };
+    let nominal = ScenarioConfig::default().geometry.nominal_target_corner_m;
+    FrontLine {
+        origin: raw.point_at(raw.coordinate_of(&nominal)),
+        angle_rad: target.angle_rad,
+    }
+}
+
+#[test]
+fn forward_ray_matches_exact_geometry_on_both_faces() {
+    for (target_angle, occluder_angle, dy) in
+        [(0.0, 0.0, 0.0), (0.2, 0.1, 0.04), (-0.3, -0.35, -0.05)]
+    {
+        let target = BoxPose::target(Point2::new(0.02, 0.36), target_angle);
+        let line = true_line(&target);
+        let geometry = BeliefGeometry { line };
+        // The occluder 6 cm to the left and `dy` back, in the target frame.
+        let corner = target.corner - 0.06 * line.along() + dy * line.normal();
+        let occluder = BoxPose::occluder(corner, occluder_angle);
+        let w = geometry.coordinates_of(&target.corner, &occluder.corner, occluder_angle);
+        let size = BoxSize::new(0.2, 0.15);
+        let scene = common::scene(target, size, occluder, size);
+        let rects = [scene.target_rectangle(), scene.occluder_rectangle()];
+        let m = model(line, 1e-5);
+        // Laser positions over each face, 1–10 cm in from its corner (the
+        // model ignores side faces, which a ray next to a corner can hit).
+        let xs = [0.01, 0.05, 0.1].map(|d| target.corner.x + d);
+        let xo = [0.01, 0.05, 0.1].map(|d| occluder.corner.x - d);
+        for x in xs.into_iter().chain(xo) {
+            let tip = Point2::new(x, 0.1);
+            let origin = m.laser_origin(&tip);
+            let exact = rects
+                .iter()
+                .filter_map(|r| r.ray_distance(&origin, &Vector2::new(0.0, 1.0), 1.0))
+                .fold(1.0_f64, f64::min);
+            let smooth = m.ray_range(&tip, &w);
+            assert!(
+                (smooth - exact).abs() < 1e-6,
+                "angles ({target_angle}, {occluder_angle}), x = {x}: {smooth} vs {exact}"
+            );
+        }
+        // The goal residual is zero with the tip on the corner.
+        let x = dvector![target.corner.x, target.corner.y, w[0], w[1], w[2], w[3]];
+        assert!(m.residual(&x).unwrap().amax() < 1e-12);
+    }
+}
+
+#[test]
+fn a_wide_gap_reads_max_range_and_pressed_boxes_read_one_face() {
+    let target = BoxPose::target(Point2::new(0.0, 0.35), 0.0);
+    let line = true_line(&target);
+    let m = model(line, 0.005);
+    let gap = [0.0, -0.1, 0.0, 0.0];
+    let pressed = [0.0, 0.0, 0.0, 0.0];
+    // Laser 5 cm left of the target corner: in the gap, or over the occluder.
+    let tip = Point2::new(-0.05, 0.1);
+    assert!((m.ray_range(&tip, &gap) - 1.0).abs() < 1e-3);
+    let face = 0.35 - (0.1 - m.laser_offset_m);
+    assert!((m.ray_range(&tip, &pressed) - face).abs() < 1e-5);
+    // Over the shared corner of pressed boxes the face is continuous: no
+    // spike towards max range.
+    for x in [-0.004, -0.001, 0.0, 0.002, 0.005] {
+        let r = m.ray_range(&Point2::new(x, 0.1), &pressed);
+        assert!((r - face).abs() < 0.02 * (1.0 - face), "x = {x}: {r}");
+    }
+}
+
+#[test]
+fn smooth_push_matches_rapier_for_a_slow_centred_push() {
+    // Occluder alone in front of the paddle, its face 2 cm ahead of the tip.
+    let size = BoxSize::new(0.2, 0.15);
+    let occluder = BoxPose::occluder(Point2::new(0.1, 0.02), 0.0);
+    let target = BoxPose::target(Point2::new(0.5, 0.6), 0.0);
+    let scene = common::scene(target, size, occluder, size);
+    let mut world = common::world(&scene).unwrap();
+    // Rapier: 2 s at 0.02 m/s forward: 4 cm of travel, 2 cm of it pushing.
+    for _ in 0..20 {
+        world.step(Vector2::new(0.0, 0.02)).unwrap();
+    }
+    let pushed = world.truth().occluder;
+    let rapier_push = pushed.corner.y - occluder.corner.y;
+    // The planning model in the target's frame (angle 0), same motion.
+    let line = FrontLine {
+        origin: target.corner,
+        angle_rad: 0.0,
+    };
+    let geometry = BeliefGeometry { line };
+    let w = geometry.coordinates_of(&target.corner, &occluder.corner, 0.0);
+    let m = model(line, 1e-4);
+    let mut x = dvector![0.0, 0.0, w[0], w[1], w[2], w[3]];
+    for _ in 0..20 {
+        x = m.step(&x, &dvector![0.0, 0.02]).unwrap();
+    }
+    let model_push = x[4] - w[2];
+    // Rapier lags the paddle by its contact slop (≈ 0.03 mm measured) and the
+    // smoothing adds ≲ L·ln 2; 0.5 mm covers both with margin.
+    assert!(
+        (rapier_push - 0.02).abs() < 5e-4,
+        "rapier pushed {rapier_push}"
+    );
+    assert!(
+        (model_push - rapier_push).abs() < 5e-4,
+        "model {model_push} vs rapier {rapier_push}"
+    );
+    // A centred push does not turn the box (rapier) and the model never does.
+    assert!(pushed.angle_rad.abs() < 1e-3);
+    assert_eq!(x[5], w[3]);
+    // The observation of the pushed face agrees too.
+    let tip = world.paddle_tip();
+    let exact = 0.02 + rapier_push - (tip.y - m.laser_offset_m);
+    let predicted = m.observe(&x).unwrap()[0];
+    assert!((predicted - exact).abs() < 1e-3, "{predicted} vs {exact}");
+}
