@@ -21,7 +21,7 @@ use crate::geometry::{BoxPose, BoxSize, Rectangle};
 pub const OVERLAP_TOLERANCE_M: f64 = 1e-9;
 
 /// Which of the paper's two experiments a trial runs.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Contingency {
     /// The boxes are placed independently, usually with a visible gap.

@@ -63,6 +63,14 @@ pub enum SimError {
         /// slag-core's error message.
         reason: String,
     },
+    /// Reading or writing a file failed.
+    #[error("cannot write or read `{path}`: {reason}")]
+    Io {
+        /// The file.
+        path: String,
+        /// The operating system's message.
+        reason: String,
+    },
 }
 
 /// A slag-core error (planning, filtering) as a [`SimError`]: a simulator

@@ -43,10 +43,11 @@
 pub mod config;
 pub mod contingency;
 pub mod error;
+pub mod experiment;
 pub mod geometry;
 pub mod laser;
 pub mod robot;
-// pub mod trial; (enabled once robot::BoxTracking lands)
+pub mod trial;
 pub mod world;
 
 pub use config::{

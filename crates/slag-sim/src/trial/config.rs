@@ -57,24 +57,28 @@ impl Default for BoxPlannerConfig {
 impl BoxPlannerConfig {
     /// Checks every field, naming the first bad one (`planner.…`).
     pub fn validate(&self) -> Result<(), SimError> {
-        self.controller
-            .validate()
-            .map_err(|e| match e {
-                slag_core::Error::InvalidArgument { field, reason } => {
-                    SimError::invalid_config(format!("planner.controller.{field}"), reason)
-                }
-                other => SimError::invalid_config("planner.controller", other.to_string()),
-            })?;
+        self.controller.validate().map_err(|e| match e {
+            slag_core::Error::InvalidArgument { field, reason } => {
+                SimError::invalid_config(format!("planner.controller.{field}"), reason)
+            }
+            other => SimError::invalid_config("planner.controller", other.to_string()),
+        })?;
         if let Some(scale) = &self.controller.planner.region_scale
             && scale.len() != 6
         {
             return Err(SimError::invalid_config(
                 "planner.controller.planner.region_scale",
-                format!("need 6 lengths (tip x, tip y, s, dx, dy, dθ), got {}", scale.len()),
+                format!(
+                    "need 6 lengths (tip x, tip y, s, dx, dy, dθ), got {}",
+                    scale.len()
+                ),
             ));
         }
         if self.action_repeat == 0 {
-            return Err(SimError::invalid_config("planner.action_repeat", "need at least 1"));
+            return Err(SimError::invalid_config(
+                "planner.action_repeat",
+                "need at least 1",
+            ));
         }
         let m = &self.model;
         if !(m.smoothing_m.is_finite() && m.smoothing_m > 0.0) {

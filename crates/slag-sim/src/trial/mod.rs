@@ -22,7 +22,7 @@ use nalgebra::Point2;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
-use slag_core::belief::{BayesFilter, HistogramBelief, HistogramFilter};
+use slag_core::belief::{HistogramBelief, HistogramFilter};
 use slag_core::planner::{Controller, World};
 
 use crate::config::ScenarioConfig;
@@ -54,7 +54,11 @@ impl TrialConfig {
 /// Runs trial `seed` of `contingency`: scene, physics parameters, laser
 /// noise and the planner's sampling each from their own stream of
 /// `ChaCha8(seed)`, so the trace depends on nothing else.
-pub fn run_trial(config: &TrialConfig, contingency: Contingency, seed: u64) -> Result<TrialResult, SimError> {
+pub fn run_trial(
+    config: &TrialConfig,
+    contingency: Contingency,
+    seed: u64,
+) -> Result<TrialResult, SimError> {
     config.validate()?;
     let started = Instant::now();
     let stream = |s: u64| {
@@ -76,9 +80,10 @@ pub fn run_trial(config: &TrialConfig, contingency: Contingency, seed: u64) -> R
     };
     let line = fit_front_line(&scan, &laser_origin, scenario)?;
     let geometry = BeliefGeometry { line };
-    let tracking = BoxTracking::new(scenario, geometry)?;
+    let tracking = BoxTracking::new(scenario, line)?;
     let grid = std::sync::Arc::new(scenario.filter.grid.to_grid()?);
-    let filter = TimedFilter::new(HistogramFilter::new(tracking, grid.clone()).map_err(SimError::from)?);
+    let filter =
+        TimedFilter::new(HistogramFilter::new(tracking, grid.clone()).map_err(SimError::from)?);
     let mut belief = HistogramBelief::uniform(grid);
     let known = world.known_state();
     filter
@@ -100,8 +105,14 @@ pub fn run_trial(config: &TrialConfig, contingency: Contingency, seed: u64) -> R
         push_depth_m: 0.03,
         sweep_half_width_m: 0.06,
     };
-    let mut controller =
-        Controller::new(&model, &model, &model, &filter, config.planner.controller.clone()).map_err(SimError::from)?;
+    let mut controller = Controller::new(
+        &model,
+        &model,
+        &model,
+        &filter,
+        config.planner.controller.clone(),
+    )
+    .map_err(SimError::from)?;
     if config.planner.seeds {
         controller = controller.with_seeds(&seeds);
     }

@@ -70,9 +70,16 @@ impl Observer<HistogramBelief> for Recorder {
         self.plans.push(PlanRecord {
             index,
             after_update: self.trace.len(),
-            samples: plan.samples.iter().map(|s| s.iter().copied().collect()).collect(),
+            samples: plan
+                .samples
+                .iter()
+                .map(|s| s.iter().copied().collect())
+                .collect(),
             actions: solve.actions.iter().map(|u| [u[0], u[1]]).collect(),
-            nominal_tip_path: solve.evaluation.states[0].iter().map(|x| [x[0], x[1]]).collect(),
+            nominal_tip_path: solve.evaluation.states[0]
+                .iter()
+                .map(|x| [x[0], x[1]])
+                .collect(),
             cost: solve.evaluation.cost,
             status: solve.sqp.status.clone(),
             iterations: solve.sqp.iterations,
@@ -140,7 +147,11 @@ impl<F: BayesFilter> BayesFilter for TimedFilter<F> {
         result
     }
 
-    fn expected_observation(&self, known: &[f64], uncertain: &[f64]) -> slag_core::Result<DVector<f64>> {
+    fn expected_observation(
+        &self,
+        known: &[f64],
+        uncertain: &[f64],
+    ) -> slag_core::Result<DVector<f64>> {
         self.inner.expected_observation(known, uncertain)
     }
 }

@@ -1,0 +1,196 @@
+//! The paper's experiment: many seeded trials per contingency, run in
+//! parallel, each written to its own file as it finishes, then summarised.
+//!
+//! Layout of an output directory:
+//! * `trials/<contingency>-<seed>.json`: one [`TrialSummary`] per finished
+//!   trial, written atomically (temporary file, then rename), so an
+//!   interrupted run leaves every finished trial intact and a re-run skips
+//!   them;
+//! * `traces/<contingency>-<seed>.json`: the per-update localisation error
+//!   and `Θ` of each trial (for the figure);
+//! * `summary.json`, `trials.csv`, `summary.md`: written by [`summarise`].
+//!
+//! Results are independent of the number of worker threads: each trial is
+//! a pure function of its configuration and seed, and the summary orders
+//! trials by contingency and seed.
+
+mod summary;
+
+pub use summary::{ContingencySummary, ExperimentSummary, summarise};
+
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use serde::{Deserialize, Serialize};
+
+use crate::contingency::Contingency;
+use crate::error::SimError;
+use crate::trial::{TrialConfig, TrialSummary, run_trial};
+
+/// The localisation error and goal probability per filter update of one
+/// trial: what the paper's Figure 3(c, d) plots.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ErrorTrace {
+    /// The trial.
+    pub contingency: Contingency,
+    /// Its seed.
+    pub seed: u64,
+    /// MAP localisation error per filter update (m).
+    pub map_error_m: Vec<f64>,
+    /// `Θ` per filter update.
+    pub goal_probability: Vec<f64>,
+    /// The final error (tip to corner, m), the figure's red ×.
+    pub final_error_m: f64,
+}
+
+/// What to run.
+#[derive(Clone, Debug)]
+pub struct ExperimentPlan {
+    /// The trial configuration (shared by every trial).
+    pub config: TrialConfig,
+    /// The contingencies, in order.
+    pub contingencies: Vec<Contingency>,
+    /// Seeds `0..trials` for each contingency.
+    pub trials: u64,
+    /// Worker threads (≥ 1).
+    pub jobs: usize,
+    /// The output directory.
+    pub out: PathBuf,
+}
+
+/// Progress reports from [`run_experiment`].
+pub trait Progress: Sync {
+    /// A trial finished (or was found finished on disk: `cached`).
+    fn trial_done(&self, _summary: &TrialSummary, _cached: bool) {}
+}
+
+/// No progress reporting.
+pub struct Quiet;
+impl Progress for Quiet {}
+
+fn trial_file(dir: &Path, kind: &str, c: Contingency, seed: u64) -> PathBuf {
+    dir.join(kind).join(format!("{c}-{seed}.json"))
+}
+
+/// Writes `value` as JSON to `path` atomically (temporary file, then rename).
+pub fn write_json_atomic<T: Serialize>(path: &Path, value: &T) -> Result<(), SimError> {
+    let io = |e: std::io::Error| SimError::Io {
+        path: path.display().to_string(),
+        reason: e.to_string(),
+    };
+    if let Some(parent) = path.parent() {
+        std::fs::create_dir_all(parent).map_err(io)?;
+    }
+    let text = serde_json::to_string_pretty(value).map_err(|e| SimError::Io {
+        path: path.display().to_string(),
+        reason: e.to_string(),
+    })?;
+    let tmp = path.with_extension("json.tmp");
+    std::fs::write(&tmp, text).map_err(io)?;
+    std::fs::rename(&tmp, path).map_err(io)
+}
+
+fn read_json<T: for<'de> Deserialize<'de>>(path: &Path) -> Option<T> {
+    let text = std::fs::read_to_string(path).ok()?;
+    serde_json::from_str(&text).ok()
+}
+
+/// Runs every trial of `plan` not already finished in `plan.out`, on
+/// `plan.jobs` threads, and returns the summaries of all trials (finished
+/// before or now), ordered by contingency then seed. The first trial error
+/// stops the run (finished trials stay on disk) and is returned.
+pub fn run_experiment(
+    plan: &ExperimentPlan,
+    progress: &dyn Progress,
+) -> Result<Vec<TrialSummary>, SimError> {
+    plan.config.validate()?;
+    if plan.jobs == 0 {
+        return Err(SimError::invalid_config("jobs", "need at least one worker"));
+    }
+    write_json_atomic(&plan.out.join("config.json"), &plan.config)?;
+    let work: Vec<(Contingency, u64)> = plan
+        .contingencies
+        .iter()
+        .flat_map(|&c| (0..plan.trials).map(move |s| (c, s)))
+        .collect();
+    let next = AtomicUsize::new(0);
+    let results: Mutex<Vec<TrialSummary>> = Mutex::new(Vec::with_capacity(work.len()));
+    let failure: Mutex<Option<SimError>> = Mutex::new(None);
+    std::thread::scope(|scope| {
+        for _ in 0..plan.jobs.min(work.len().max(1)) {
+            scope.spawn(|| {
+                loop {
+                    if failure.lock().map(|f| f.is_some()).unwrap_or(true) {
+                        return;
+                    }
+                    let i = next.fetch_add(1, Ordering::SeqCst);
+                    let Some(&(c, seed)) = work.get(i) else {
+                        return;
+                    };
+                    let path = trial_file(&plan.out, "trials", c, seed);
+                    let outcome = match read_json::<TrialSummary>(&path) {
+                        Some(done) => Ok((done, true)),
+                        None => run_one(plan, c, seed, &path),
+                    };
+                    match outcome {
+                        Ok((summary, cached)) => {
+                            progress.trial_done(&summary, cached);
+                            if let Ok(mut r) = results.lock() {
+                                r.push(summary);
+                            }
+                        }
+                        Err(e) => {
+                            if let Ok(mut f) = failure.lock() {
+                                f.get_or_insert(e);
+                            }
+                            return;
+                        }
+                    }
+                }
+            });
+        }
+    });
+    if let Some(e) = failure.into_inner().ok().flatten() {
+        return Err(e);
+    }
+    let mut all = results.into_inner().map_err(|_| SimError::Io {
+        path: plan.out.display().to_string(),
+        reason: "a worker thread panicked".into(),
+    })?;
+    all.sort_by_key(|s| (s.contingency, s.seed));
+    Ok(all)
+}
+
+fn run_one(
+    plan: &ExperimentPlan,
+    c: Contingency,
+    seed: u64,
+    path: &Path,
+) -> Result<(TrialSummary, bool), SimError> {
+    let result = run_trial(&plan.config, c, seed)?;
+    let trace = ErrorTrace {
+        contingency: c,
+        seed,
+        map_error_m: result.trace.iter().map(|u| u.map_error_m).collect(),
+        goal_probability: result.trace.iter().map(|u| u.goal_probability).collect(),
+        final_error_m: result.summary.final_error_m,
+    };
+    // The trace first: a trial counts as finished once its summary exists.
+    write_json_atomic(&trial_file(&plan.out, "traces", c, seed), &trace)?;
+    write_json_atomic(path, &result.summary)?;
+    Ok((result.summary, false))
+}
+
+/// Reads the error traces of finished trials from `dir` (for the figure),
+/// ordered by contingency and seed.
+pub fn read_traces(dir: &Path) -> Vec<ErrorTrace> {
+    let mut out: Vec<ErrorTrace> = std::fs::read_dir(dir.join("traces"))
+        .into_iter()
+        .flatten()
+        .flatten()
+        .filter_map(|e| read_json(&e.path()))
+        .collect();
+    out.sort_by_key(|t| (t.contingency, t.seed));
+    out
+}
