@@ -1,3 +1,220 @@
-//! The `slag` command-line tool.
+//! The `slag` command-line tool: a thin shell over slag-sim.
+//!
+//! ```sh
+//! slag trial --contingency hard --seed 3
+//! slag experiment --trials 12 --contingency both --jobs 2 --out results/paper
+//! slag config > my.toml && slag trial --config my.toml
+//! ```
 
-fn main() {}
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use anyhow::{Context, Result};
+use clap::{Parser, Subcommand, ValueEnum};
+use slag_sim::Contingency;
+use slag_sim::experiment::{ExperimentPlan, Progress, run_experiment, summarise};
+use slag_sim::trial::{TrialConfig, TrialSummary, run_trial};
+
+/// Belief-space planning for the two-box SLAG scenario.
+#[derive(Parser, Debug)]
+#[command(name = "slag", version, about)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+/// Which contingencies an experiment runs.
+#[derive(Clone, Copy, Debug, ValueEnum)]
+enum Which {
+    /// Boxes usually separated by a visible gap.
+    Easy,
+    /// The occluder pressed against the target.
+    Hard,
+    /// Both, easy first.
+    Both,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// Run one trial and print a line per plan and a summary.
+    Trial {
+        /// The contingency.
+        #[arg(long, default_value = "easy")]
+        contingency: Contingency,
+        /// The trial's seed.
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// A TOML configuration (see `slag config`); defaults otherwise.
+        #[arg(long)]
+        config: Option<PathBuf>,
+        /// Forbid the planner to push (the ablation of the hard case).
+        #[arg(long)]
+        no_push: bool,
+        /// Also write the whole trial result (trace, plans) as JSON here.
+        #[arg(long)]
+        json: Option<PathBuf>,
+    },
+    /// Run the paper's experiment: seeds 0..N per contingency, in parallel,
+    /// resumable, with summary.json, trials.csv and summary.md in DIR.
+    Experiment {
+        /// Trials per contingency (seeds 0..N).
+        #[arg(long, default_value_t = 12)]
+        trials: u64,
+        /// The contingencies.
+        #[arg(long, value_enum, default_value = "both")]
+        contingency: Which,
+        /// Worker threads (default: the machine's cores).
+        #[arg(long)]
+        jobs: Option<usize>,
+        /// The output directory (re-running with it skips finished trials).
+        #[arg(long)]
+        out: PathBuf,
+        /// A TOML configuration (see `slag config`); defaults otherwise.
+        #[arg(long)]
+        config: Option<PathBuf>,
+        /// Forbid the planner to push.
+        #[arg(long)]
+        no_push: bool,
+    },
+    /// Print the default configuration as TOML.
+    Config,
+}
+
+fn load(path: Option<&PathBuf>, no_push: bool) -> Result<TrialConfig> {
+    let mut config = match path {
+        Some(p) => {
+            let text = std::fs::read_to_string(p)
+                .with_context(|| format!("cannot read {}", p.display()))?;
+            TrialConfig::from_toml_str(&text).with_context(|| format!("in {}", p.display()))?
+        }
+        None => TrialConfig::default(),
+    };
+    if no_push {
+        config.planner.model.pushing = false;
+    }
+    Ok(config)
+}
+
+fn summary_line(s: &TrialSummary) -> String {
+    format!(
+        "{} seed {}: final error {:.2} cm ({}), {} filter updates, {} re-plans, {} pushes, {:?}, {:.1} s (filter {:.1}, plan {:.1}, physics {:.1})",
+        s.contingency,
+        s.seed,
+        100.0 * s.final_error_m,
+        if s.success { "success" } else { "failure" },
+        s.filter_updates,
+        s.replans,
+        s.pushes,
+        s.termination,
+        s.wall.total_s,
+        s.wall.filtering_s,
+        s.wall.planning_s,
+        s.wall.physics_s
+    )
+}
+
+struct Lines;
+impl Progress for Lines {
+    fn trial_done(&self, summary: &TrialSummary, cached: bool) {
+        let tag = if cached { " (finished earlier)" } else { "" };
+        eprintln!("{}{tag}", summary_line(summary));
+    }
+}
+
+fn run(cli: Cli) -> Result<()> {
+    match cli.command {
+        Command::Trial {
+            contingency,
+            seed,
+            config,
+            no_push,
+            json,
+        } => {
+            let config = load(config.as_ref(), no_push)?;
+            let result = run_trial(&config, contingency, seed)?;
+            for p in &result.plans {
+                let h = &p.samples[0];
+                println!(
+                    "plan {:2} after update {:3}: hypothesis s={:+.3} dx={:+.3} dy={:+.3} dθ={:+.3}, J = {:.3}, SQP {:?} in {} iterations, ended {:?} after {} steps",
+                    p.index,
+                    p.after_update,
+                    h[2],
+                    h[3],
+                    h[4],
+                    h[5],
+                    p.cost,
+                    p.status,
+                    p.iterations,
+                    p.end,
+                    p.steps_executed
+                );
+            }
+            println!("{}", summary_line(&result.summary));
+            if let Some(path) = json {
+                let text = serde_json::to_string(&result)?;
+                std::fs::write(&path, text)
+                    .with_context(|| format!("cannot write {}", path.display()))?;
+            }
+        }
+        Command::Experiment {
+            trials,
+            contingency,
+            jobs,
+            out,
+            config,
+            no_push,
+        } => {
+            let config = load(config.as_ref(), no_push)?;
+            let contingencies = match contingency {
+                Which::Easy => vec![Contingency::Easy],
+                Which::Hard => vec![Contingency::Hard],
+                Which::Both => vec![Contingency::Easy, Contingency::Hard],
+            };
+            let jobs =
+                jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+            let started = std::time::Instant::now();
+            let plan = ExperimentPlan {
+                config: config.clone(),
+                contingencies,
+                trials,
+                jobs,
+                out: out.clone(),
+            };
+            let all = run_experiment(&plan, &Lines)?;
+            let summary = summarise(&config, &all, &out)?;
+            for (name, c) in &summary.contingencies {
+                println!(
+                    "{name}: success {:.0} %, median filter updates {}, median final error {:.2} cm, max {:.2} cm, {} of {} pushed",
+                    100.0 * c.success_rate,
+                    c.median_filter_updates,
+                    100.0 * c.median_final_error_m,
+                    100.0 * c.max_final_error_m,
+                    c.trials_with_pushes,
+                    c.trials.len()
+                );
+            }
+            println!(
+                "{} trials in {:.1} s; results in {}",
+                all.len(),
+                started.elapsed().as_secs_f64(),
+                out.display()
+            );
+        }
+        Command::Config => {
+            println!("# slag trial configuration: every field optional; defaults shown.");
+            println!("# Read back with `slag trial --config FILE`; unknown keys are an error.");
+            print!("{}", TrialConfig::default().to_toml_string()?);
+        }
+    }
+    Ok(())
+}
+
+fn main() -> ExitCode {
+    match run(Cli::parse()) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}

@@ -36,14 +36,30 @@ use record::{Recorder, TimedFilter};
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct TrialConfig {
-    /// The world, the sensor, the filter.
-    #[serde(flatten)]
+    /// The world, the sensor, the filter (`[scenario.*]` in TOML).
     pub scenario: ScenarioConfig,
     /// The planner.
     pub planner: BoxPlannerConfig,
 }
 
 impl TrialConfig {
+    /// Parses a TOML text (missing fields take their defaults; an unknown
+    /// key is an error naming it) and validates it.
+    pub fn from_toml_str(text: &str) -> Result<Self, SimError> {
+        let config: Self = toml::from_str(text).map_err(|e| SimError::Parse {
+            reason: e.to_string(),
+        })?;
+        config.validate()?;
+        Ok(config)
+    }
+
+    /// The configuration as TOML.
+    pub fn to_toml_string(&self) -> Result<String, SimError> {
+        toml::to_string(self).map_err(|e| SimError::Parse {
+            reason: e.to_string(),
+        })
+    }
+
     /// Checks every field, naming the first bad one.
     pub fn validate(&self) -> Result<(), SimError> {
         self.scenario.validate()?;
