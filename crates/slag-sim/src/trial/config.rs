@@ -1,6 +1,7 @@
 //! The planner's part of a box trial's configuration.
 
 use serde::{Deserialize, Serialize};
+use slag_core::nlp::SqpSettings;
 use slag_core::planner::{ControllerSettings, DivergenceTest, PlannerSettings};
 
 use crate::error::SimError;
@@ -13,8 +14,9 @@ pub struct BoxPlannerConfig {
     /// The re-planning controller. Defaults: k = 15 (paper), ω = 0.5
     /// (paper), plans always goal-directed (paper's hardware run), the
     /// hypothesis-ratio divergence test at 0.8 (paper's hardware run),
-    /// r = 0.01 m, T = 20 knots, α = 0.5, the region scale of `Γ` set to the
-    /// belief's bin widths (choices).
+    /// r = 0.01 m, T = 20 knots, α = 0.5, the region scale of `Γ` at four
+    /// bin widths, SQP to an optimality of 1e-4 in at most 60 iterations
+    /// (choices, measured: see the source).
     pub controller: ControllerSettings,
     /// The smooth planning models.
     pub model: PlanningModelConfig,
@@ -37,7 +39,19 @@ impl Default for BoxPlannerConfig {
                     horizon: 20,
                     action_cost: 0.5,
                     information_plans: false,
-                    region_scale: Some(vec![0.0, 0.0, 0.012, 0.024, 0.024, 0.036]),
+                    // Four bin widths per uncertain component, none for the
+                    // known tip. Measured on seeds 0–11 of each contingency
+                    // (successes easy + hard): S = I 9 + 1, one bin width
+                    // 3 + 0, four 8 + 5, eight 10 + 2.
+                    region_scale: Some(vec![0.0, 0.0, 0.05, 0.1, 0.1, 0.15]),
+                    // A plan need not be optimal to 1e-8: measured on the
+                    // 12 + 12 experiment, these bring a trial from ≈ 5 s to
+                    // ≈ 2 s with better outcomes (fewer wasted re-plans).
+                    sqp: SqpSettings {
+                        optimality_tolerance: 1e-4,
+                        max_iterations: 60,
+                        ..SqpSettings::default()
+                    },
                     ..PlannerSettings::default()
                 },
                 goal_radius: 0.01,

@@ -43,12 +43,20 @@ pub struct TrialConfig {
 }
 
 impl TrialConfig {
-    /// Parses a TOML text (missing fields take their defaults; an unknown
-    /// key is an error naming it) and validates it.
+    /// Parses a TOML text and validates it. The text is a patch over
+    /// [`TrialConfig::default`]: a key it leaves out keeps *this*
+    /// configuration's default, even inside a table it partly sets (plain
+    /// `#[serde(default)]` would fill such a table from its own type's
+    /// default instead, e.g. the generic controller's rather than the box
+    /// planner's). An unknown key is an error naming it.
     pub fn from_toml_str(text: &str) -> Result<Self, SimError> {
-        let config: Self = toml::from_str(text).map_err(|e| SimError::Parse {
+        let parse = |e: &dyn std::fmt::Display| SimError::Parse {
             reason: e.to_string(),
-        })?;
+        };
+        let patch: toml::Table = toml::from_str(text).map_err(|e| parse(&e))?;
+        let mut base = toml::Table::try_from(Self::default()).map_err(|e| parse(&e))?;
+        merge(&mut base, patch);
+        let config: Self = toml::Value::Table(base).try_into().map_err(|e| parse(&e))?;
         config.validate()?;
         Ok(config)
     }
@@ -64,6 +72,19 @@ impl TrialConfig {
     pub fn validate(&self) -> Result<(), SimError> {
         self.scenario.validate()?;
         self.planner.validate()
+    }
+}
+
+/// Deep-merges `patch` into `base`: tables merge key by key, anything else
+/// replaces.
+fn merge(base: &mut toml::Table, patch: toml::Table) {
+    for (key, value) in patch {
+        match (base.get_mut(&key), value) {
+            (Some(toml::Value::Table(b)), toml::Value::Table(p)) => merge(b, p),
+            (_, v) => {
+                base.insert(key, v);
+            }
+        }
     }
 }
 
