@@ -109,15 +109,33 @@ fn goal_directed_plan_meets_constraints_and_beats_no_motion() {
     );
 }
 
+/// The direct transcription's QP model has no constraint curvature
+/// (measured ≈ 1e7 on the weight constraints here), so it converges
+/// linearly: first-order optimality to 1e-4, feasibility still to 1e-8.
+fn direct_sqp() -> SqpSettings {
+    SqpSettings {
+        optimality_tolerance: 1e-4,
+        max_iterations: 600,
+        ..SqpSettings::default()
+    }
+}
+
 #[test]
 fn direct_transcription_confirms_and_repairs_the_shooting_optimum() {
     let s = samples(15);
     let sqp = SqpSettings::default();
+    let direct_settings = direct_sqp();
     let shooting = shooting_goal_plan(&s, &sqp);
     for form in [WeightForm::Log, WeightForm::Product] {
         // The condensed optimum is a KKT point of the full transcription:
         // the direct SQP, with its own multipliers, must accept it as is.
-        let req = request(&s, Some(&StepEdge), Transcription::Direct, form, &sqp);
+        let req = request(
+            &s,
+            Some(&StepEdge),
+            Transcription::Direct,
+            form,
+            &direct_settings,
+        );
         let direct = solve_dirtran(&req, &shooting.actions).unwrap();
         check_goal_plan(
             &direct,
@@ -153,8 +171,14 @@ fn information_plan_from_the_goal_solution_is_no_worse() {
     let s = samples(15);
     let sqp = SqpSettings::default();
     let goal = shooting_goal_plan(&s, &sqp);
+    let direct_settings = direct_sqp();
     for transcription in [Transcription::Shooting, Transcription::Direct] {
-        let req = request(&s, None, transcription, WeightForm::Log, &sqp);
+        let settings = if transcription == Transcription::Direct {
+            &direct_settings
+        } else {
+            &sqp
+        };
+        let req = request(&s, None, transcription, WeightForm::Log, settings);
         let info = solve_dirtran(&req, &goal.actions).unwrap();
         assert_eq!(
             info.sqp.status,

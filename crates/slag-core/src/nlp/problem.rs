@@ -96,12 +96,18 @@ pub trait NonlinearProgram {
 
     /// The Jacobian `∂c/∂y` (`num_equalities × num_variables`).
     fn equality_jacobian(&self, _y: &[f64]) -> Result<SparseMatrix> {
-        Ok(SparseMatrix::new(self.num_equalities(), self.num_variables()))
+        Ok(SparseMatrix::new(
+            self.num_equalities(),
+            self.num_variables(),
+        ))
     }
 
     /// The Jacobian `∂g/∂y` (`num_inequalities × num_variables`).
     fn inequality_jacobian(&self, _y: &[f64]) -> Result<SparseMatrix> {
-        Ok(SparseMatrix::new(self.num_inequalities(), self.num_variables()))
+        Ok(SparseMatrix::new(
+            self.num_inequalities(),
+            self.num_variables(),
+        ))
     }
 
     /// A symmetric positive semi-definite model of `∇²f(y)`, or `None` to let

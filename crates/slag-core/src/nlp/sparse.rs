@@ -57,7 +57,11 @@ impl SparseMatrix {
             return Err(Error::dimension(format!("{what} (rows)"), rows, self.rows));
         }
         if self.cols != cols {
-            return Err(Error::dimension(format!("{what} (columns)"), cols, self.cols));
+            return Err(Error::dimension(
+                format!("{what} (columns)"),
+                cols,
+                self.cols,
+            ));
         }
         for &(r, c, v) in &self.entries {
             if r >= rows || c >= cols {
