@@ -18,6 +18,7 @@
 
 mod clearance;
 mod control;
+mod filter;
 mod geometry;
 mod interval;
 mod laser;
@@ -26,6 +27,9 @@ mod placement;
 
 pub use clearance::ANGLE_STEP_RAD as CLEARANCE_ANGLE_STEP_RAD;
 pub use control::ControlConfig;
+pub use filter::{
+    BeamConfig, FilterConfig, FilterGridConfig, GridAxis, ProcessNoiseConfig, RansacConfig,
+};
 pub use geometry::GeometryConfig;
 pub use interval::Interval;
 pub use laser::LaserConfig;
@@ -55,6 +59,9 @@ pub struct ScenarioConfig {
     pub easy: EasyConfig,
     /// The hard contingency's placement region.
     pub hard: HardConfig,
+    /// The robot's tracking settings: histogram grid, beam likelihood,
+    /// push model, RANSAC.
+    pub filter: FilterConfig,
 }
 
 impl ScenarioConfig {
@@ -79,7 +86,9 @@ impl ScenarioConfig {
     /// Checks every field, then that no admissible placement of either
     /// contingency brings a box within `geometry.start_clearance_m` of the
     /// paddle or the laser at their start pose (exact in position and size,
-    /// orientations sampled every degree).
+    /// orientations sampled every degree), then the robot's tracking
+    /// settings ([`FilterConfig::validate`]: its grid must cover every
+    /// placement the contingencies can draw).
     pub fn validate(&self) -> Result<(), SimError> {
         self.geometry.validate()?;
         self.laser.validate()?;
@@ -87,7 +96,8 @@ impl ScenarioConfig {
         self.physics.validate()?;
         self.easy.validate()?;
         self.hard.validate()?;
-        clearance::check_start_clearance(self)
+        clearance::check_start_clearance(self)?;
+        self.filter.validate(self)
     }
 
     /// The physics step: `control.dt_s / physics.substeps` (s).

@@ -11,9 +11,15 @@
 //!   frame.
 
 mod planning;
+mod push;
+mod ransac;
 mod seeds;
 mod state;
+mod tracking;
 
 pub use planning::{PlanningModel, PlanningModelConfig};
+pub use push::PushModel;
+pub use ransac::{FrontFaceFit, average_scans, fit_front_face, fit_front_line, refit_front_face};
 pub use seeds::BoxSeeds;
 pub use state::{BeliefGeometry, FrontLine, UNCERTAIN_DIM};
+pub use tracking::{BoxTracking, FaceId, KNOWN_DIM, RayMixture, RaySurface};

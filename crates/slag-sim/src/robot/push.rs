@@ -55,7 +55,12 @@ impl PushModel {
     /// How far the paddle's front edge with the tip at `tip` lies beyond
     /// the front face of an occluder with front-right corner `corner` and
     /// unit face normal `normal` (m; negative: in front of it).
-    pub fn penetration(&self, corner: &Point2<f64>, normal: &Vector2<f64>, tip: &Point2<f64>) -> f64 {
+    pub fn penetration(
+        &self,
+        corner: &Point2<f64>,
+        normal: &Vector2<f64>,
+        tip: &Point2<f64>,
+    ) -> f64 {
         (tip - corner).dot(normal) + self.paddle_half_width_m * normal.x.abs()
     }
 
@@ -79,10 +84,9 @@ impl PushModel {
         let along = Vector2::new(angle.cos(), angle.sin());
         let normal = Vector2::new(-along.y, along.x);
         let depth_after = self.penetration(&corner, &normal, tip_after);
-        if !(depth_after > 0.0) {
-            return None;
-        }
-        if !((tip_after - tip_before).dot(&normal) > 0.0) {
+        let advance = (tip_after - tip_before).dot(&normal);
+        // (NaN never pushes.)
+        if depth_after.is_nan() || depth_after <= 0.0 || advance.is_nan() || advance <= 0.0 {
             return None;
         }
         if self.penetration(&corner, &normal, tip_before) >= self.nominal_depth_m {
@@ -180,7 +184,11 @@ mod tests {
         let depth = m.penetration(&corner, &normal, &after);
         assert!((moved.norm() - depth).abs() < 1e-12);
         // Afterwards the edge touches the face.
-        assert!(m.penetration(&g.occluder_corner(&pushed), &normal, &after).abs() < 1e-12);
+        assert!(
+            m.penetration(&g.occluder_corner(&pushed), &normal, &after)
+                .abs()
+                < 1e-12
+        );
         assert_eq!(pushed[3], w[3]);
         assert_eq!(pushed[0], w[0]);
     }

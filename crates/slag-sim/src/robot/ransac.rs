@@ -37,6 +37,41 @@ use crate::SimError;
 use crate::config::{RansacConfig, ScenarioConfig};
 use crate::laser::{Laser, Scan};
 
+/// The mean of scans taken from one pose (the robot before it moves): per
+/// ray, the mean of the readings if every one is a hit (below the maximum
+/// range), else the maximum range. Averaging `N` scans divides the range
+/// noise, and so the fit's errors, by `√N`. Errors
+/// ([`SimError::InvalidScene`]) if `scans` is empty or the scans differ in
+/// their rays.
+pub fn average_scans(scans: &[Scan], config: &ScenarioConfig) -> Result<Scan, SimError> {
+    let Some(first) = scans.first() else {
+        return Err(SimError::InvalidScene {
+            reason: "no scan to average".into(),
+        });
+    };
+    if scans
+        .iter()
+        .any(|s| s.angles != first.angles || s.ranges.len() != first.ranges.len())
+    {
+        return Err(SimError::InvalidScene {
+            reason: "the scans to average have different rays".into(),
+        });
+    }
+    let max = config.filter.max_range_m(config);
+    let n = scans.len() as f64;
+    let ranges = (0..first.ranges.len())
+        .map(|i| {
+            let hits = scans.iter().map(|s| s.ranges[i]).filter(|r| *r < max);
+            let (count, sum) = hits.fold((0usize, 0.0), |(c, t), r| (c + 1, t + r));
+            if count == scans.len() { sum / n } else { max }
+        })
+        .collect();
+    Ok(Scan {
+        ranges,
+        angles: first.angles.clone(),
+    })
+}
+
 /// The fitted front face: the line and what supports it.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct FrontFaceFit {
@@ -241,12 +276,12 @@ fn hit_points(
 /// The admissible front-face directions: the targets' orientation ranges,
 /// widened by the margin.
 fn angle_bounds(config: &ScenarioConfig) -> (f64, f64) {
-    let (easy, hard) = (
-        &config.easy.target.angle_rad,
-        &config.hard.target.angle_rad,
-    );
+    let (easy, hard) = (&config.easy.target.angle_rad, &config.hard.target.angle_rad);
     let margin = config.filter.ransac.angle_margin_rad;
-    (easy.min.min(hard.min) - margin, easy.max.max(hard.max) + margin)
+    (
+        easy.min.min(hard.min) - margin,
+        easy.max.max(hard.max) + margin,
+    )
 }
 
 /// The pair line with the largest contiguous inlier run among `candidates`.
@@ -278,7 +313,12 @@ fn best_pair_line(
 /// Total-least-squares refits of `face` on its contiguous inlier run among
 /// `candidates`, re-collecting the run each time; `None` when the run is
 /// shorter than `min_inliers`.
-fn refine(hits: &[Hit], candidates: &[usize], mut face: Face, ransac: &RansacConfig) -> Option<Face> {
+fn refine(
+    hits: &[Hit],
+    candidates: &[usize],
+    mut face: Face,
+    ransac: &RansacConfig,
+) -> Option<Face> {
     for _ in 0..3 {
         let run = largest_run(hits, candidates, &face, ransac);
         if run.len() < ransac.min_inliers {
@@ -300,7 +340,12 @@ fn refine(hits: &[Hit], candidates: &[usize], mut face: Face, ransac: &RansacCon
 
 /// The largest run of inliers of `face` among `candidates` (ascending ray
 /// order), a run being broken by more than `max_gap_rays` missing rays.
-fn largest_run(hits: &[Hit], candidates: &[usize], face: &Face, ransac: &RansacConfig) -> Vec<usize> {
+fn largest_run(
+    hits: &[Hit],
+    candidates: &[usize],
+    face: &Face,
+    ransac: &RansacConfig,
+) -> Vec<usize> {
     let mut inliers: Vec<usize> = candidates
         .iter()
         .copied()
@@ -311,7 +356,8 @@ fn largest_run(hits: &[Hit], candidates: &[usize], face: &Face, ransac: &RansacC
     let mut start = 0;
     for k in 0..=inliers.len() {
         let broken = k == inliers.len()
-            || (k > start && hits[inliers[k]].ray > hits[inliers[k - 1]].ray + ransac.max_gap_rays + 1);
+            || (k > start
+                && hits[inliers[k]].ray > hits[inliers[k - 1]].ray + ransac.max_gap_rays + 1);
         if broken {
             if k - start > best.len() {
                 best = &inliers[start..k];

@@ -1,0 +1,79 @@
+//! The box scenario's histogram filter on the paper's 20 000-bin grid with
+//! the full 60-ray scan: the batch log-likelihood alone (the grid's fast
+//! path) and one whole `HistogramFilter::update` (no push: the process
+//! update is skipped), for an easy and a hard scene.
+//!
+//! ```sh
+//! cargo bench -p slag-sim --bench filter_update
+//! ```
+#![allow(missing_docs)] // criterion_group! generates undocumented items
+
+use criterion::{BatchSize, Criterion, criterion_group, criterion_main};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use slag_core::belief::{BayesFilter, HistogramBelief, HistogramFilter, TrackingModel, Transition};
+use slag_sim::robot::{BoxTracking, fit_front_line};
+use slag_sim::{Contingency, PhysicsWorld, ScenarioConfig, sample_scene};
+
+struct Setup {
+    filter: HistogramFilter<BoxTracking>,
+    tip: [f64; 2],
+    z: Vec<f64>,
+}
+
+fn setup(contingency: Contingency, seed: u64) -> Setup {
+    let config = ScenarioConfig::default();
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let scene = sample_scene(&config, contingency, &mut rng).expect("scene");
+    let world = PhysicsWorld::new(&config, &scene).expect("world");
+    let scan = world.scan(&mut rng);
+    let line = fit_front_line(&scan, &world.laser_origin(), &config).expect("front line");
+    let model = BoxTracking::new(&config, line).expect("model");
+    let grid = model.grid().clone();
+    let filter = HistogramFilter::new(model, grid).expect("filter");
+    let tip = world.paddle_tip();
+    Setup {
+        filter,
+        tip: [tip.x, tip.y],
+        z: world.scan(&mut rng).ranges,
+    }
+}
+
+fn bench(c: &mut Criterion) {
+    let mut group = c.benchmark_group("box_filter");
+    for (name, contingency) in [("easy", Contingency::Easy), ("hard", Contingency::Hard)] {
+        let s = setup(contingency, 3);
+        let cells = s.filter.grid().cell_count();
+        let mut out = vec![0.0; cells];
+        group.bench_function(format!("log_likelihood_batch_{name}_{cells}_cells"), |b| {
+            b.iter(|| {
+                s.filter
+                    .model()
+                    .log_likelihood_batch(&s.tip, s.filter.centres(), &s.z, &mut out)
+                    .expect("batch")
+            })
+        });
+        let prior = HistogramBelief::uniform(s.filter.grid().clone());
+        let transition = Transition {
+            known_before: &s.tip,
+            action: &[0.0, 0.0],
+            known_after: &s.tip,
+        };
+        group.bench_function(format!("update_{name}_{cells}_cells"), |b| {
+            b.iter_batched(
+                || prior.clone(),
+                |mut belief| {
+                    s.filter
+                        .update(&mut belief, &transition, &s.z)
+                        .map(|_| belief)
+                        .expect("update")
+                },
+                BatchSize::SmallInput,
+            )
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);

@@ -1,0 +1,471 @@
+//! The robot's tracking settings (`[filter]` in TOML): the histogram grid
+//! over the uncertain state `(s, dx, dy, dθ)`, the robust beam likelihood,
+//! the sizes the push model assumes, the process noise of a push and the
+//! RANSAC fit of the target's front face.
+
+use nalgebra::{Rotation2, Vector2};
+use serde::{Deserialize, Serialize};
+use slag_core::belief::Grid;
+
+use super::interval::{check_count, check_finite, check_non_negative, check_positive};
+use super::{Interval, ScenarioConfig, TargetPlacement};
+use crate::SimError;
+use crate::geometry::BoxSize;
+
+/// One axis of the histogram grid: `bins` equal cells over `[min, max]`.
+/// In TOML: `s_m = { min = -0.12, max = 0.12, bins = 20 }`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GridAxis {
+    /// Lower bound (unit of the axis).
+    pub min: f64,
+    /// Upper bound (unit of the axis), `> min`.
+    pub max: f64,
+    /// Number of cells, `>= 1`.
+    pub bins: usize,
+}
+
+impl GridAxis {
+    /// `bins` cells over `[min, max]`.
+    pub const fn new(min: f64, max: f64, bins: usize) -> Self {
+        Self { min, max, bins }
+    }
+
+    /// The width of one cell.
+    pub fn bin_width(&self) -> f64 {
+        (self.max - self.min) / self.bins as f64
+    }
+
+    fn check(&self, field: &str, needed: &Interval, why: &str) -> Result<(), SimError> {
+        check_finite(&format!("{field}.min"), self.min)?;
+        check_finite(&format!("{field}.max"), self.max)?;
+        check_count(&format!("{field}.bins"), self.bins)?;
+        if self.min >= self.max {
+            return Err(SimError::invalid_config(
+                field,
+                format!("need min < max, got [{}, {}]", self.min, self.max),
+            ));
+        }
+        if needed.min < self.min || needed.max > self.max {
+            return Err(SimError::invalid_config(
+                field,
+                format!(
+                    "[{}, {}] does not cover [{:.4}, {:.4}], the values {why} can take",
+                    self.min, self.max, needed.min, needed.max
+                ),
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// The grid of the 4-D histogram over `(s, dx, dy, dθ)` (see
+/// [`crate::robot`]). Defaults: the paper's bin counts and widths; the
+/// ranges are (choice).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct FilterGridConfig {
+    /// `s`, the target's front-left corner along the fitted front line,
+    /// from the projection of the nominal corner (m). Default 20 bins ×
+    /// 1.2 cm (paper) over `[-0.12, 0.12]` (choice).
+    pub s_m: GridAxis,
+    /// `dx`, the occluder's front-right corner along the target's front
+    /// face, from the target's corner (m). Default 10 bins × 2.4 cm
+    /// (paper) over `[-0.228, 0.012]` (choice: the hard case's `dx = 0` is
+    /// a bin centre).
+    pub dx_m: GridAxis,
+    /// `dy`, the occluder's front-right corner away from the target's
+    /// front face (m). Default 10 bins × 2.4 cm (paper) over
+    /// `[-0.12, 0.12]` (choice).
+    pub dy_m: GridAxis,
+    /// `dθ`, the occluder's orientation relative to the target (rad).
+    /// Default 10 bins × 0.036 rad (paper) over `[-0.18, 0.18]` (choice).
+    pub dtheta_rad: GridAxis,
+}
+
+impl Default for FilterGridConfig {
+    fn default() -> Self {
+        Self {
+            s_m: GridAxis::new(-0.12, 0.12, 20),
+            dx_m: GridAxis::new(-0.228, 0.012, 10),
+            dy_m: GridAxis::new(-0.12, 0.12, 10),
+            dtheta_rad: GridAxis::new(-0.18, 0.18, 10),
+        }
+    }
+}
+
+impl FilterGridConfig {
+    /// The axes in state order `(s, dx, dy, dθ)`.
+    pub fn axes(&self) -> [GridAxis; 4] {
+        [self.s_m, self.dx_m, self.dy_m, self.dtheta_rad]
+    }
+
+    /// The slag-core grid (dimension order `(s, dx, dy, dθ)`).
+    pub fn to_grid(&self) -> Result<Grid, SimError> {
+        let axes = self.axes();
+        Grid::new(
+            axes.iter().map(|a| a.min).collect(),
+            axes.iter().map(|a| a.max).collect(),
+            axes.iter().map(|a| a.bins).collect(),
+        )
+        .map_err(|e| SimError::invalid_config("filter.grid", e.to_string()))
+    }
+}
+
+/// The robust beam likelihood of one ray (see [`crate::robot::BoxTracking`]).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct BeamConfig {
+    /// Standard deviation of the Gaussian hit term (m). Default: unset,
+    /// meaning `laser.noise_sigma_m` (choice).
+    pub hit_sigma_m: Option<f64>,
+    /// Weight of the outlier term, in `(0, 1)`: the probability that a
+    /// reading is unrelated to the modelled boxes. Default `0.05` (choice:
+    /// an unexplained ray then costs ~7 nats instead of zeroing the belief).
+    pub outlier_weight: f64,
+    /// Probability that an outlier reads "no return" (exactly the maximum
+    /// range) rather than a range uniform over `[0, max_range)`, in
+    /// `(0, 1)`. Default `0.1` (choice).
+    pub outlier_no_return_probability: f64,
+    /// Maximum range (m): readings at or beyond it are "no return".
+    /// Default: unset, meaning `laser.max_range_m` (choice).
+    pub max_range_m: Option<f64>,
+    /// Whether the likelihood of a cell accounts for the cell's width: the
+    /// hit variance is inflated by the spread of the expected range across
+    /// the cell and the hit probability of a face edge is averaged over it.
+    /// Default `true` ("bins are coarser than the noise", SCENARIO.md).
+    pub bin_width_spread: bool,
+    /// Exponent `γ ∈ (0, 1]` on the scan's likelihood (tempering). The
+    /// cell-spread inflation treats a cell's offset from the truth as
+    /// independent per ray, but it is common to every ray of a face and
+    /// to every scan, so a cell's evidence is overcounted as rays and scans
+    /// accumulate; `γ < 1` tempers it (the paper overstated its noise for
+    /// the same reason). Default `1.0` (no tempering; see the report).
+    pub likelihood_exponent: f64,
+}
+
+impl Default for BeamConfig {
+    fn default() -> Self {
+        Self {
+            hit_sigma_m: None,
+            outlier_weight: 0.05,
+            outlier_no_return_probability: 0.1,
+            max_range_m: None,
+            bin_width_spread: true,
+            likelihood_exponent: 1.0,
+        }
+    }
+}
+
+/// Standard deviation of the process noise added after a push, per
+/// uncertain component. All defaults are (choice): a push of up to 5 mm
+/// per control step turns the occluder by an unknown amount (the model
+/// translates it only) and may slip.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ProcessNoiseConfig {
+    /// Along `s` (m). Default `0.0`: the target is assumed not pushed.
+    pub s_m: f64,
+    /// Along `dx` (m). Default `0.003`.
+    pub dx_m: f64,
+    /// Along `dy` (m). Default `0.003`.
+    pub dy_m: f64,
+    /// Along `dθ` (rad). Default `0.01`.
+    pub dtheta_rad: f64,
+}
+
+impl Default for ProcessNoiseConfig {
+    fn default() -> Self {
+        Self {
+            s_m: 0.0,
+            dx_m: 0.003,
+            dy_m: 0.003,
+            dtheta_rad: 0.01,
+        }
+    }
+}
+
+impl ProcessNoiseConfig {
+    /// The standard deviations in state order `(s, dx, dy, dθ)`.
+    pub fn to_array(&self) -> [f64; 4] {
+        [self.s_m, self.dx_m, self.dy_m, self.dtheta_rad]
+    }
+}
+
+/// RANSAC fit of the target's front face on the first scan (see
+/// [`crate::robot::fit_front_line`]).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct RansacConfig {
+    /// Line hypotheses drawn per extracted line. Default `300` (choice).
+    pub iterations: usize,
+    /// Largest distance of an inlier from the line (m). Default `0.025`,
+    /// 2.5 × the laser's default σ (choice).
+    pub inlier_threshold_m: f64,
+    /// Fewest inliers (contiguous in ray order) a face must have. Default
+    /// `8` (choice: a 12 cm face 0.45 m away spans ~15 rays).
+    pub min_inliers: usize,
+    /// Largest run of non-inlier rays inside one face (rays). Default `2`.
+    pub max_gap_rays: usize,
+    /// How many lines sequential RANSAC extracts at most. Default `4`.
+    pub max_lines: usize,
+    /// A front face's direction may leave the targets' configured angle
+    /// range by this much (rad). Default `0.2` (choice: excludes side
+    /// faces, which are turned by ~90°).
+    pub angle_margin_rad: f64,
+    /// Seed of the RANSAC draws (the fit is deterministic). Default `0`.
+    pub seed: u64,
+}
+
+impl Default for RansacConfig {
+    fn default() -> Self {
+        Self {
+            iterations: 300,
+            inlier_threshold_m: 0.025,
+            min_inliers: 8,
+            max_gap_rays: 2,
+            max_lines: 4,
+            angle_margin_rad: 0.2,
+            seed: 0,
+        }
+    }
+}
+
+/// The robot's tracking settings (`[filter]` in TOML).
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct FilterConfig {
+    /// The histogram grid.
+    pub grid: FilterGridConfig,
+    /// The beam likelihood.
+    pub beam: BeamConfig,
+    /// Box width the push model and the expected scan assume (m). Default:
+    /// unset, meaning the middle of `geometry.box_width_m` (0.185 m).
+    pub nominal_width_m: Option<f64>,
+    /// Box depth the expected scan assumes (m). Default: unset, meaning the
+    /// middle of `geometry.box_depth_m` (0.15 m).
+    pub nominal_depth_m: Option<f64>,
+    /// Process noise of a push.
+    pub process_noise: ProcessNoiseConfig,
+    /// The front-face fit.
+    pub ransac: RansacConfig,
+}
+
+impl FilterConfig {
+    /// The hit term's σ (m): `beam.hit_sigma_m`, else `laser.noise_sigma_m`.
+    pub fn hit_sigma_m(&self, scenario: &ScenarioConfig) -> f64 {
+        self.beam
+            .hit_sigma_m
+            .unwrap_or(scenario.laser.noise_sigma_m)
+    }
+
+    /// The maximum range (m): `beam.max_range_m`, else `laser.max_range_m`.
+    pub fn max_range_m(&self, scenario: &ScenarioConfig) -> f64 {
+        self.beam.max_range_m.unwrap_or(scenario.laser.max_range_m)
+    }
+
+    /// The box size the push model and the expected scan assume.
+    pub fn nominal_size(&self, scenario: &ScenarioConfig) -> BoxSize {
+        let g = &scenario.geometry;
+        BoxSize::new(
+            self.nominal_width_m.unwrap_or(g.box_width_m.mid()),
+            self.nominal_depth_m.unwrap_or(g.box_depth_m.mid()),
+        )
+    }
+
+    /// Checks every field, and that the grid covers every placement the
+    /// scenario can draw: the target's `s` over both contingencies' target
+    /// regions, the easy occluder's offsets and angle, and the hard case's
+    /// zero offsets and angle. Errors name `filter.…`.
+    pub fn validate(&self, scenario: &ScenarioConfig) -> Result<(), SimError> {
+        let grid = &self.grid;
+        grid.s_m.check(
+            "filter.grid.s_m",
+            &s_range(&[&scenario.easy.target, &scenario.hard.target]),
+            "the target placements (easy.target, hard.target)",
+        )?;
+        let occ = &scenario.easy.occluder;
+        let with_zero = |i: &Interval| Interval::new(i.min.min(0.0), i.max.max(0.0));
+        grid.dx_m.check(
+            "filter.grid.dx_m",
+            &with_zero(&occ.offset_x_m),
+            "easy.occluder.offset_x_m and the hard case (0)",
+        )?;
+        grid.dy_m.check(
+            "filter.grid.dy_m",
+            &with_zero(&occ.offset_y_m),
+            "easy.occluder.offset_y_m and the hard case (0)",
+        )?;
+        grid.dtheta_rad.check(
+            "filter.grid.dtheta_rad",
+            &with_zero(&occ.angle_rad),
+            "easy.occluder.angle_rad and the hard case (0)",
+        )?;
+
+        let beam = &self.beam;
+        check_positive("filter.beam.hit_sigma_m", self.hit_sigma_m(scenario))?;
+        check_positive("filter.beam.max_range_m", self.max_range_m(scenario))?;
+        check_open_unit("filter.beam.outlier_weight", beam.outlier_weight)?;
+        check_open_unit(
+            "filter.beam.outlier_no_return_probability",
+            beam.outlier_no_return_probability,
+        )?;
+        let gamma = beam.likelihood_exponent;
+        if !(gamma > 0.0 && gamma <= 1.0) {
+            return Err(SimError::invalid_config(
+                "filter.beam.likelihood_exponent",
+                format!("must lie in (0, 1], got {gamma}"),
+            ));
+        }
+
+        let size = self.nominal_size(scenario);
+        check_positive("filter.nominal_width_m", size.width_m)?;
+        check_positive("filter.nominal_depth_m", size.depth_m)?;
+
+        let noise = &self.process_noise;
+        check_non_negative("filter.process_noise.s_m", noise.s_m)?;
+        check_non_negative("filter.process_noise.dx_m", noise.dx_m)?;
+        check_non_negative("filter.process_noise.dy_m", noise.dy_m)?;
+        check_non_negative("filter.process_noise.dtheta_rad", noise.dtheta_rad)?;
+
+        let ransac = &self.ransac;
+        check_count("filter.ransac.iterations", ransac.iterations)?;
+        check_positive(
+            "filter.ransac.inlier_threshold_m",
+            ransac.inlier_threshold_m,
+        )?;
+        if ransac.min_inliers < 2 {
+            return Err(SimError::invalid_config(
+                "filter.ransac.min_inliers",
+                format!("a line needs at least 2 points, got {}", ransac.min_inliers),
+            ));
+        }
+        check_count("filter.ransac.max_lines", ransac.max_lines)?;
+        check_non_negative("filter.ransac.angle_margin_rad", ransac.angle_margin_rad)
+    }
+}
+
+/// `value` in the open interval `(0, 1)`.
+fn check_open_unit(field: &str, value: f64) -> Result<(), SimError> {
+    if value > 0.0 && value < 1.0 {
+        Ok(())
+    } else {
+        Err(SimError::invalid_config(
+            field,
+            format!("must lie in (0, 1), got {value}"),
+        ))
+    }
+}
+
+/// The range of `s = (corner − nominal)·e₁(θ)` over the target placement
+/// regions: the offset `(ox, oy)` and the angle `θ` of the front face.
+/// Linear in the offset, so extreme at a corner of the offset rectangle;
+/// for a corner, `ox cos θ + oy sin θ` is extreme at the angle range's ends
+/// or where its derivative vanishes.
+fn s_range(regions: &[&TargetPlacement]) -> Interval {
+    let mut range = Interval::new(f64::INFINITY, f64::NEG_INFINITY);
+    for region in regions {
+        let a = &region.angle_rad;
+        for ox in [region.offset_x_m.min, region.offset_x_m.max] {
+            for oy in [region.offset_y_m.min, region.offset_y_m.max] {
+                let offset = Vector2::new(ox, oy);
+                let critical = oy.atan2(ox);
+                let pi = std::f64::consts::PI;
+                let candidates = [a.min, a.max, critical, critical - pi, critical + pi];
+                for theta in candidates.into_iter().filter(|t| a.contains(*t)) {
+                    let s = (Rotation2::new(theta) * Vector2::x()).dot(&offset);
+                    range = Interval::new(range.min.min(s), range.max.max(s));
+                }
+            }
+        }
+    }
+    range
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn default_grid_is_the_papers() {
+        let grid = FilterGridConfig::default().to_grid().unwrap();
+        assert_eq!(grid.cell_count(), 20_000);
+        let w = grid.widths();
+        assert!((w[0] - 0.012).abs() < 1e-12 && (w[1] - 0.024).abs() < 1e-12);
+        assert!((w[2] - 0.024).abs() < 1e-12 && (w[3] - 0.036).abs() < 1e-12);
+        // The hard case's dx = 0 is a bin centre.
+        let centres = grid.axis_centres(1).unwrap();
+        assert!(centres.iter().any(|c| c.abs() < 1e-12), "{centres:?}");
+    }
+
+    #[test]
+    fn s_range_of_the_default_target_region() {
+        let r = s_range(&[&TargetPlacement::default()]);
+        // 0.08 (cos 22.5° + sin 22.5°) = 0.1045.
+        let expected = 0.08 * ((PI8).cos() + (PI8).sin());
+        assert!((r.max - expected).abs() < 1e-12, "{r:?}");
+        assert!((r.min + expected).abs() < 1e-12, "{r:?}");
+    }
+    const PI8: f64 = std::f64::consts::PI / 8.0;
+
+    #[test]
+    fn uncovered_placements_name_the_axis() {
+        let base = ScenarioConfig::default();
+        type Edit = fn(&mut ScenarioConfig);
+        let cases: Vec<(&str, Edit)> = vec![
+            ("filter.grid.s_m", |c| c.filter.grid.s_m.max = 0.1),
+            ("filter.grid.s_m", |c| {
+                c.hard.target.offset_x_m = Interval::new(-0.13, 0.0)
+            }),
+            ("filter.grid.dx_m", |c| c.filter.grid.dx_m.max = -0.01),
+            ("filter.grid.dx_m", |c| {
+                c.easy.occluder.offset_x_m = Interval::new(-0.25, 0.0)
+            }),
+            ("filter.grid.dy_m", |c| c.filter.grid.dy_m.min = 0.0),
+            ("filter.grid.dtheta_rad", |c| {
+                c.easy.occluder.angle_rad = Interval::new(-0.2, 0.1)
+            }),
+            ("filter.grid.dtheta_rad.bins", |c| {
+                c.filter.grid.dtheta_rad.bins = 0
+            }),
+            ("filter.beam.outlier_weight", |c| {
+                c.filter.beam.outlier_weight = 0.0
+            }),
+            ("filter.beam.hit_sigma_m", |c| {
+                c.laser.noise_sigma_m = 0.0;
+            }),
+            ("filter.nominal_width_m", |c| {
+                c.filter.nominal_width_m = Some(-1.0)
+            }),
+            ("filter.process_noise.dy_m", |c| {
+                c.filter.process_noise.dy_m = f64::NAN
+            }),
+            ("filter.ransac.min_inliers", |c| {
+                c.filter.ransac.min_inliers = 1
+            }),
+        ];
+        assert_eq!(base.filter.validate(&base), Ok(()));
+        for (field, edit) in cases {
+            let mut config = base.clone();
+            edit(&mut config);
+            let err = config.filter.validate(&config).err();
+            assert_eq!(
+                err.as_ref().and_then(SimError::field),
+                Some(field),
+                "{err:?}"
+            );
+        }
+    }
+
+    #[test]
+    fn unset_values_follow_the_scenario() {
+        let mut config = ScenarioConfig::default();
+        config.laser.noise_sigma_m = 0.02;
+        assert_eq!(config.filter.hit_sigma_m(&config), 0.02);
+        assert_eq!(config.filter.max_range_m(&config), 1.0);
+        let size = config.filter.nominal_size(&config);
+        assert!((size.width_m - 0.185).abs() < 1e-12);
+        assert!((size.depth_m - 0.15).abs() < 1e-12);
+    }
+}

@@ -1,0 +1,382 @@
+//! The robot's tracking model of the two-box scene, [`BoxTracking`]: the
+//! full-scan robust beam likelihood and the exact pushing model, for
+//! slag-core's histogram filter.
+//!
+//! # The likelihood
+//!
+//! A scan `z` (one reading per ray) has `ln p(z | tip, w) = Σ_r ln ρ_r + C`
+//! over **all** rays (`C` depends on `z` only), with, per ray (see
+//! [`beam`](self) for the derivation),
+//!
+//! ```text
+//! ρ = 1 + Σ_k π_k β_k,   β_k = κ (N_k(z) − [z = max]),   κ = (1 − ε)/L_miss(z)
+//! L_miss(z) = ε (1 − ε_nr)/max           (a range z < max)
+//!           = ε ε_nr + (1 − ε)           (a no return, z = max)
+//! N_k(z) = 𝒩(z; μ_k, σ_k²)  (z < max),   Φ((μ_k − max)/σ_k)  (z = max)
+//! ```
+//!
+//! i.e. `L = ε U(z) + (1 − ε)[Σ_k π_k N_k + π_miss [z = max]]`: a mixture of
+//! Gaussian hit terms on the surfaces the ray may meet first and an outlier
+//! term (uniform over `[0, max)` with probability `1 − ε_nr`, a no return
+//! with `ε_nr`), divided by the same mixture with no surface. The surfaces
+//! `k` are the target's front face and left side and the occluder's front
+//! face and right side (see `scene`).
+//!
+//! * **Unknown widths and depths** are marginalised over their uniform
+//!   prior (`geometry.box_width_m`, `geometry.box_depth_m`): a ray crossing a
+//!   face at coordinate `c` from the known corner enters the box there with
+//!   probability `P(ℓ ≥ c)`, 1 up to the minimum size, falling linearly to
+//!   0 at the maximum; with the remaining probability it goes on to what is
+//!   behind (the other box, or nothing: a no return).
+//! * **First hit.** With `q` the probability of entering a box through a
+//!   face, the first-hit probabilities are `π_k = q_k (1 − Σ q_j)` over the
+//!   other box's faces `j` nearer than `k` (the two boxes' sizes are
+//!   independent).
+//! * **Bin width** (`filter.beam.bin_width_spread`): a cell's likelihood is
+//!   that of a state anywhere in the cell, to first order: `σ_k² = σ_hit² +
+//!   Σ_j (∂μ_k/∂w_j)² h_j²/12` (the spread of the expected range across the
+//!   cell of widths `h`), and `q` is averaged over the cell (the crossing
+//!   coordinate taken as uniform with the variance `Σ_j (∂c/∂w_j)² h_j²/12`:
+//!   a linear ramp across a face's known corner). The generic (any state)
+//!   path uses the same cell widths, so the two paths are one model.
+//!
+//! # Speed
+//!
+//! [`TrackingModel::log_likelihood_batch`] on exactly the grid's cell
+//! centres (checked element by element) takes the fast path of `fast`:
+//! per-`s` target terms, per-occluder-configuration terms, and per-cell
+//! combination only on rays both boxes reach. Any other batch is evaluated
+//! state by state; both agree to rounding.
+//!
+//! # Motion
+//!
+//! [`TrackingModel::propagate`] is [`PushModel::push`]; it returns `false`
+//! for states whose occluder the paddle does not push. The process noise
+//! (`filter.process_noise`) is returned by
+//! [`TrackingModel::process_noise_std`]; slag-core's histogram filter adds
+//! it (to the whole belief) only after a transition in which some state was
+//! pushed.
+
+mod beam;
+mod faces;
+mod fast;
+mod generic;
+mod scene;
+
+pub use generic::{FaceId, RayMixture, RaySurface};
+
+use std::sync::Arc;
+
+use nalgebra::{DVector, Point2, Vector2};
+use slag_core::Result;
+use slag_core::belief::{Grid, TrackingModel, Transition};
+use slag_core::error::{check_finite, check_len};
+use slag_core::model::StateLayout;
+
+use super::push::PushModel;
+use super::{BeliefGeometry, FrontLine, UNCERTAIN_DIM};
+use crate::SimError;
+use crate::config::ScenarioConfig;
+use crate::geometry::{BoxPose, BoxSize};
+use crate::laser::Laser;
+use beam::{BeamParams, RayReading};
+use fast::GridLayout;
+use generic::Rays;
+use scene::BoxFaces;
+
+/// Dimension of the known state `(tip_x, tip_y)`.
+pub const KNOWN_DIM: usize = 2;
+
+/// The tracking model of the box scenario: known state the paddle tip
+/// (world, m), uncertain state `w = (s, dx, dy, dθ)` relative to the fitted
+/// front line, measurement the ranges of one scan (see the module
+/// documentation for the likelihood).
+///
+/// # Example
+///
+/// ```
+/// use std::sync::Arc;
+/// use nalgebra::Point2;
+/// use slag_core::belief::{BayesFilter, HistogramBelief, HistogramFilter, Transition};
+/// use slag_sim::robot::{BoxTracking, FrontLine};
+/// use slag_sim::ScenarioConfig;
+///
+/// let config = ScenarioConfig::default();
+/// let line = FrontLine { origin: Point2::new(0.0, 0.35), angle_rad: 0.0 };
+/// let model = BoxTracking::new(&config, line)?;
+/// let grid = model.grid().clone();
+/// let filter = HistogramFilter::new(model, grid.clone())?;
+/// let mut belief = HistogramBelief::uniform(grid);
+/// let tip = [0.0, 0.0];
+/// // The scan the model expects of a hard-case scene, as if measured.
+/// let z = filter.expected_observation(&tip, &[0.0, 0.0, 0.0, 0.0])?;
+/// let step = Transition { known_before: &tip, action: &[0.0, 0.0], known_after: &tip };
+/// filter.update(&mut belief, &step, z.as_slice())?;
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
+#[derive(Debug, Clone)]
+pub struct BoxTracking {
+    geometry: BeliefGeometry,
+    faces: BoxFaces,
+    beam: BeamParams,
+    laser: Laser,
+    dirs: Vec<Vector2<f64>>,
+    grid: Arc<Grid>,
+    centres: Vec<f64>,
+    layout: GridLayout,
+    push: PushModel,
+    nominal: BoxSize,
+    process_noise: Option<Vec<f64>>,
+    exponent: f64,
+}
+
+impl BoxTracking {
+    /// The model of `config` (its `filter`, `laser` and `geometry`
+    /// sections, checked) on the fitted front `line`.
+    pub fn new(config: &ScenarioConfig, line: FrontLine) -> Result<Self, SimError> {
+        config.geometry.validate()?;
+        config.laser.validate()?;
+        config.filter.validate(config)?;
+        if !(line.origin.coords.iter().all(|v| v.is_finite()) && line.angle_rad.is_finite()) {
+            return Err(SimError::InvalidScene {
+                reason: format!("the front line is not finite: {line:?}"),
+            });
+        }
+        let grid = Arc::new(config.filter.grid.to_grid()?);
+        let layout = GridLayout::new(&grid)
+            .map_err(|e| SimError::invalid_config("filter.grid", e.to_string()))?;
+        let laser = Laser::new(&config.laser);
+        let dirs = laser
+            .angles()
+            .iter()
+            .map(|a| Laser::direction(*a))
+            .collect();
+        let noise = config.filter.process_noise.to_array();
+        Ok(Self {
+            geometry: BeliefGeometry { line },
+            faces: BoxFaces::new(
+                &line,
+                &config.geometry,
+                &grid,
+                config.filter.beam.bin_width_spread,
+            ),
+            beam: BeamParams::new(config),
+            laser,
+            dirs,
+            centres: grid.all_centres(),
+            grid,
+            layout,
+            push: PushModel::new(config),
+            nominal: config.filter.nominal_size(config),
+            process_noise: noise.iter().any(|v| *v > 0.0).then(|| noise.to_vec()),
+            exponent: config.filter.beam.likelihood_exponent,
+        })
+    }
+
+    /// The histogram grid (`filter.grid`); give it to the
+    /// `HistogramFilter` so that its batches take the fast path.
+    pub fn grid(&self) -> &Arc<Grid> {
+        &self.grid
+    }
+
+    /// The uncertain coordinates' meaning in the world.
+    pub fn geometry(&self) -> &BeliefGeometry {
+        &self.geometry
+    }
+
+    /// The pushing model of [`TrackingModel::propagate`].
+    pub fn push_model(&self) -> &PushModel {
+        &self.push
+    }
+
+    /// The laser the scans come from.
+    pub fn laser(&self) -> &Laser {
+        &self.laser
+    }
+
+    /// The number of distinct occluder configurations of the grid's cells
+    /// (what the fast path evaluates on every ray).
+    pub fn occluder_configurations(&self) -> usize {
+        self.layout.occluder_configurations()
+    }
+
+    /// The noise-free scan with the boxes of state `(known, uncertain)`
+    /// given the sizes `target` and `occluder` (closed-form ray casts).
+    pub fn expected_scan_with_sizes(
+        &self,
+        known: &[f64],
+        uncertain: &[f64],
+        target: &BoxSize,
+        occluder: &BoxSize,
+    ) -> Result<Vec<f64>> {
+        let tip = self.check_known(known)?;
+        self.check_uncertain(uncertain)?;
+        let g = &self.geometry;
+        let rects = [
+            BoxPose::target(g.target_corner(uncertain), g.target_angle()).rectangle(target),
+            BoxPose::occluder(g.occluder_corner(uncertain), g.occluder_angle(uncertain))
+                .rectangle(occluder),
+        ];
+        Ok(self
+            .laser
+            .noiseless_against(&self.laser.origin(&tip), &rects)
+            .ranges)
+    }
+
+    /// What the model expects of each ray at `(known, uncertain)`: the
+    /// surfaces the ray may meet first, with their probabilities, ranges
+    /// and spreads (for diagnostics and tests).
+    pub fn ray_mixtures(&self, known: &[f64], uncertain: &[f64]) -> Result<Vec<RayMixture>> {
+        let tip = self.check_known(known)?;
+        self.check_uncertain(uncertain)?;
+        Ok(generic::mixtures(
+            &self.faces,
+            self.beam.hit_var,
+            &self.laser.origin(&tip),
+            &self.dirs,
+            uncertain,
+        ))
+    }
+
+    /// [`TrackingModel::log_likelihood_batch`] evaluated state by state,
+    /// never by the grid's fast path (the reference the fast path is tested
+    /// against).
+    pub fn log_likelihood_batch_generic(
+        &self,
+        known: &[f64],
+        states: &[f64],
+        z: &[f64],
+        out: &mut [f64],
+    ) -> Result<()> {
+        let tip = self.check_known(known)?;
+        let readings = self.readings(z)?;
+        self.check_batch(states, out)?;
+        let rays = self.rays(&tip, &readings);
+        for (w, o) in states.chunks_exact(UNCERTAIN_DIM).zip(out.iter_mut()) {
+            *o = self.exponent * generic::log_likelihood(&self.faces, self.beam.hit_var, &rays, w);
+        }
+        Ok(())
+    }
+
+    /// Whether `states` are exactly the grid's cell centres, in order (bit
+    /// for bit).
+    fn is_grid(&self, states: &[f64]) -> bool {
+        states.len() == self.centres.len()
+            && states
+                .iter()
+                .zip(&self.centres)
+                .all(|(a, b)| a.to_bits() == b.to_bits())
+    }
+
+    fn rays<'a>(&'a self, tip: &Point2<f64>, readings: &'a [RayReading]) -> Rays<'a> {
+        Rays {
+            laser: self.laser.origin(tip),
+            dirs: &self.dirs,
+            readings,
+        }
+    }
+
+    fn check_known(&self, known: &[f64]) -> Result<Point2<f64>> {
+        check_len("known state (paddle tip x, y)", KNOWN_DIM, known.len())?;
+        check_finite("known state (paddle tip)", known)?;
+        Ok(Point2::new(known[0], known[1]))
+    }
+
+    fn check_uncertain(&self, uncertain: &[f64]) -> Result<()> {
+        check_len(
+            "uncertain state (s, dx, dy, dθ)",
+            UNCERTAIN_DIM,
+            uncertain.len(),
+        )?;
+        check_finite("uncertain state (s, dx, dy, dθ)", uncertain)
+    }
+
+    fn check_batch(&self, states: &[f64], out: &[f64]) -> Result<()> {
+        check_len(
+            "batch of uncertain states (4 values per output)",
+            out.len() * UNCERTAIN_DIM,
+            states.len(),
+        )?;
+        check_finite("batch of uncertain states", states)
+    }
+
+    fn readings(&self, z: &[f64]) -> Result<Vec<RayReading>> {
+        check_len(
+            "measurement z (one range per ray)",
+            self.dirs.len(),
+            z.len(),
+        )?;
+        check_finite("measurement z", z)?;
+        Ok(z.iter().map(|&v| self.beam.reading(v)).collect())
+    }
+}
+
+impl TrackingModel for BoxTracking {
+    fn layout(&self) -> StateLayout {
+        StateLayout::new(KNOWN_DIM, UNCERTAIN_DIM)
+    }
+
+    /// The scan with both boxes of the nominal size (`filter.nominal_*`).
+    fn expected_observation(&self, known: &[f64], uncertain: &[f64]) -> Result<DVector<f64>> {
+        let ranges =
+            self.expected_scan_with_sizes(known, uncertain, &self.nominal, &self.nominal)?;
+        Ok(DVector::from_vec(ranges))
+    }
+
+    fn log_likelihood(&self, known: &[f64], uncertain: &[f64], z: &[f64]) -> Result<f64> {
+        let mut out = [0.0];
+        self.check_uncertain(uncertain)?;
+        self.log_likelihood_batch_generic(known, uncertain, z, &mut out)?;
+        Ok(out[0])
+    }
+
+    fn log_likelihood_batch(
+        &self,
+        known: &[f64],
+        states: &[f64],
+        z: &[f64],
+        out: &mut [f64],
+    ) -> Result<()> {
+        if !self.is_grid(states) {
+            return self.log_likelihood_batch_generic(known, states, z, out);
+        }
+        let tip = self.check_known(known)?;
+        let readings = self.readings(z)?;
+        // (The grid's centres are finite.)
+        check_len(
+            "batch of uncertain states (4 values per output)",
+            out.len() * UNCERTAIN_DIM,
+            states.len(),
+        )?;
+        let rays = self.rays(&tip, &readings);
+        fast::log_likelihoods(&self.layout, &self.faces, self.beam.hit_var, &rays, out);
+        if self.exponent != 1.0 {
+            out.iter_mut().for_each(|o| *o *= self.exponent);
+        }
+        Ok(())
+    }
+
+    fn propagate(
+        &self,
+        transition: &Transition<'_>,
+        uncertain: &[f64],
+        out: &mut [f64],
+    ) -> Result<bool> {
+        let before = self.check_known(transition.known_before)?;
+        let after = self.check_known(transition.known_after)?;
+        self.check_uncertain(uncertain)?;
+        check_len("propagated uncertain state", UNCERTAIN_DIM, out.len())?;
+        match self.push.push(&self.geometry, uncertain, &before, &after) {
+            Some(pushed) => {
+                out.copy_from_slice(&pushed);
+                Ok(true)
+            }
+            None => Ok(false),
+        }
+    }
+
+    /// `filter.process_noise` (`None` if all zero).
+    fn process_noise_std(&self) -> Option<Vec<f64>> {
+        self.process_noise.clone()
+    }
+}

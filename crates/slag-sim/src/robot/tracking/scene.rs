@@ -1,0 +1,118 @@
+//! The two hypothesised boxes' visible faces in the robot's coordinates.
+//!
+//! For `w = (s, dx, dy, dθ)` on the front line (origin `o`, directions
+//! `e₁`, `e₂`):
+//! * the target's corner is `T = o + s e₁`; its front face runs along `e₁`
+//!   for its width and its left side along `e₂` for its depth;
+//! * the occluder's corner is `O = o + (s + dx) e₁ + dy e₂`, turned by
+//!   `dθ` (`f₁`, `f₂`); its front face runs along `−f₁` for its width and
+//!   its right side along `f₂` for its depth.
+//!
+//! The faces beyond the unknown widths (the target's right side, the
+//! occluder's left side) and the back faces are not modelled: a ray that
+//! passes a front face beyond the box's width meets what is behind it (the
+//! other box, or nothing).
+
+use nalgebra::{Point2, Vector2};
+use slag_core::belief::Grid;
+
+use super::faces::{CellSpread, Extent, FaceFrame};
+use crate::config::GeometryConfig;
+use crate::robot::FrontLine;
+
+/// The faces' frames, extents and cell spreads.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct BoxFaces {
+    origin: Point2<f64>,
+    e1: Vector2<f64>,
+    e2: Vector2<f64>,
+    line_angle: f64,
+    width: Extent,
+    depth: Extent,
+    target_spread: CellSpread,
+    occluder_spread: CellSpread,
+}
+
+impl BoxFaces {
+    /// The faces for `line`, with box sizes from `geometry` and, if
+    /// `bin_spread`, the cell spreads of `grid` (dimensions `(s, dx, dy,
+    /// dθ)`).
+    pub fn new(line: &FrontLine, geometry: &GeometryConfig, grid: &Grid, bin_spread: bool) -> Self {
+        let var = |j: usize| {
+            if bin_spread {
+                grid.widths().get(j).map_or(0.0, |h| h * h / 12.0)
+            } else {
+                0.0
+            }
+        };
+        Self {
+            origin: line.origin,
+            e1: line.along(),
+            e2: line.normal(),
+            line_angle: line.angle_rad,
+            width: Extent {
+                certain: geometry.box_width_m.min,
+                max: geometry.box_width_m.max,
+            },
+            depth: Extent {
+                certain: geometry.box_depth_m.min,
+                max: geometry.box_depth_m.max,
+            },
+            target_spread: CellSpread {
+                along: var(0),
+                normal: 0.0,
+                rotation: 0.0,
+            },
+            occluder_spread: CellSpread {
+                along: var(0) + var(1),
+                normal: var(2),
+                rotation: var(3),
+            },
+        }
+    }
+
+    /// The target's front-left corner at `s`.
+    #[inline]
+    pub fn target_corner(&self, s: f64) -> Point2<f64> {
+        self.origin + s * self.e1
+    }
+
+    /// The occluder's front-right corner at `u = s + dx` and `dy`.
+    #[inline]
+    pub fn occluder_corner(&self, u: f64, dy: f64) -> Point2<f64> {
+        self.origin + u * self.e1 + dy * self.e2
+    }
+
+    /// The target's front face and left side.
+    pub fn target_frames(&self) -> [FaceFrame; 2] {
+        let frame = |t, n, extent| FaceFrame {
+            t,
+            n,
+            e1: self.e1,
+            e2: self.e2,
+            spread: self.target_spread,
+            extent,
+        };
+        [
+            frame(self.e1, self.e2, self.width),
+            frame(self.e2, self.e1, self.depth),
+        ]
+    }
+
+    /// The occluder's front face and right side when it is turned by
+    /// `dtheta` from the target.
+    pub fn occluder_frames(&self, dtheta: f64) -> [FaceFrame; 2] {
+        let angle = self.line_angle + dtheta;
+        let f1 = Vector2::new(angle.cos(), angle.sin());
+        let f2 = Vector2::new(-f1.y, f1.x);
+        let frame = |t, n, extent| FaceFrame {
+            t,
+            n,
+            e1: self.e1,
+            e2: self.e2,
+            spread: self.occluder_spread,
+            extent,
+        };
+        [frame(-f1, f2, self.width), frame(f2, -f1, self.depth)]
+    }
+}

@@ -1,0 +1,276 @@
+//! The tracking model against independent truth: the world's scans (parry
+//! ray casts against the rapier colliders), the filter's convergence on
+//! known scenes, the fast grid path against the state-by-state path, and
+//! typed errors.
+#![allow(clippy::unwrap_used)]
+
+mod common;
+
+use nalgebra::{Point2, Vector2};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use slag_core::belief::{Belief, Grid, HistogramBelief, HistogramFilter, TrackingModel};
+use slag_sim::robot::{BeliefGeometry, BoxTracking, FrontLine};
+use slag_sim::{
+    BoxPose, Contingency, PhysicsWorld, ScenarioConfig, SimError, TrueScene, sample_scene,
+};
+use std::sync::Arc;
+
+/// Exact geometry agrees to this (m): parry and the closed forms differ by
+/// rounding only.
+const GEOMETRY_TOLERANCE_M: f64 = 1e-6;
+
+/// The target's true front line, with the nominal corner's projection as
+/// origin (what a perfect RANSAC fit would return).
+fn true_line(config: &ScenarioConfig, scene: &TrueScene) -> FrontLine {
+    let angle = scene.target.angle_rad;
+    let along = Vector2::new(angle.cos(), angle.sin());
+    let nominal = config.geometry.nominal_target_corner_m;
+    let origin = scene.target.corner + (nominal - scene.target.corner).dot(&along) * along;
+    FrontLine {
+        origin,
+        angle_rad: angle,
+    }
+}
+
+/// The scene's truth in the robot's coordinates.
+fn truth_of(geometry: &BeliefGeometry, scene: &TrueScene) -> [f64; 4] {
+    geometry.coordinates_of(
+        &scene.target.corner,
+        &scene.occluder.corner,
+        scene.occluder.angle_rad,
+    )
+}
+
+fn tip_of(world: &PhysicsWorld) -> [f64; 2] {
+    let t = world.paddle_tip();
+    [t.x, t.y]
+}
+
+#[test]
+fn expected_scan_equals_the_worlds_scan_at_the_truth() -> Result<(), SimError> {
+    let config = ScenarioConfig::default();
+    for contingency in Contingency::ALL {
+        for seed in 0..8 {
+            let mut rng = ChaCha8Rng::seed_from_u64(seed);
+            let scene = sample_scene(&config, contingency, &mut rng)?;
+            let mut world = PhysicsWorld::new(&config, &scene)?;
+            let model = BoxTracking::new(&config, true_line(&config, &scene))?;
+            let w = truth_of(model.geometry(), &scene);
+            // From the start and from a paddle moved to the right and forward.
+            for step in 0..2 {
+                let tip = tip_of(&world);
+                let expected = model
+                    .expected_scan_with_sizes(&tip, &w, &scene.target_size, &scene.occluder_size)
+                    .unwrap();
+                let scan = world.noiseless_scan();
+                for (r, (e, s)) in expected.iter().zip(&scan.ranges).enumerate() {
+                    assert!(
+                        (e - s).abs() < GEOMETRY_TOLERANCE_M,
+                        "{contingency} seed {seed} step {step} ray {r}: model {e}, world {s}"
+                    );
+                }
+                for _ in 0..5 {
+                    world.step(Vector2::new(0.05, 0.02))?;
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
+#[test]
+fn expected_observation_uses_the_nominal_sizes() -> Result<(), SimError> {
+    let config = ScenarioConfig::default();
+    let nominal = config.filter.nominal_size(&config);
+    let target = BoxPose::target(Point2::new(0.02, 0.36), 0.12);
+    let e1 = Vector2::new(0.12f64.cos(), 0.12f64.sin());
+    let e2 = Vector2::new(-e1.y, e1.x);
+    let occluder = BoxPose::occluder(target.corner - 0.06 * e1 + 0.03 * e2, 0.12 + 0.05);
+    let scene = common::scene(target, nominal, occluder, nominal);
+    let world = common::world(&scene)?;
+    let model = BoxTracking::new(&config, true_line(&config, &scene))?;
+    let w = truth_of(model.geometry(), &scene);
+    let expected = model.expected_observation(&tip_of(&world), &w).unwrap();
+    let scan = world.noiseless_scan();
+    let misses = scan.ranges.iter().filter(|r| **r >= 1.0).count();
+    assert!(
+        misses > 3 && misses < 50,
+        "{misses} misses: a poor test scene"
+    );
+    for (r, (e, s)) in expected.iter().zip(&scan.ranges).enumerate() {
+        assert!(
+            (e - s).abs() < GEOMETRY_TOLERANCE_M,
+            "ray {r}: model {e}, world {s}"
+        );
+    }
+    Ok(())
+}
+
+/// The likelihood's own geometry (the faces' ranges, not the expected
+/// scan's ray casts): every ray the model is certain about at the truth
+/// reads, without noise, the range the model expects.
+#[test]
+fn likelihood_surfaces_match_the_worlds_ranges() -> Result<(), SimError> {
+    let config = ScenarioConfig::default();
+    let mut checked = 0;
+    for contingency in Contingency::ALL {
+        for seed in 0..8 {
+            let mut rng = ChaCha8Rng::seed_from_u64(seed);
+            let scene = sample_scene(&config, contingency, &mut rng)?;
+            let world = PhysicsWorld::new(&config, &scene)?;
+            let model = BoxTracking::new(&config, true_line(&config, &scene))?;
+            let w = truth_of(model.geometry(), &scene);
+            let mixtures = model.ray_mixtures(&tip_of(&world), &w).unwrap();
+            let scan = world.noiseless_scan();
+            for (r, (mixture, s)) in mixtures.iter().zip(&scan.ranges).enumerate() {
+                if let [surface] = mixture.surfaces.as_slice()
+                    && surface.probability == 1.0
+                {
+                    checked += 1;
+                    assert!(
+                        (surface.range_m - s).abs() < GEOMETRY_TOLERANCE_M,
+                        "{contingency} seed {seed} ray {r}: {surface:?}, world {s}"
+                    );
+                }
+            }
+        }
+    }
+    assert!(checked > 300, "only {checked} rays checked");
+    Ok(())
+}
+
+/// The fast grid path and the state-by-state path are one model: on noisy
+/// scans of random scenes, from the start and after the paddle has moved,
+/// the two agree on every cell up to the scan's constant.
+#[test]
+fn fast_grid_path_matches_the_state_by_state_path() -> Result<(), SimError> {
+    let config = ScenarioConfig::default();
+    let grid = Arc::new(config.filter.grid.to_grid()?);
+    for (contingency, seed) in [(Contingency::Easy, 3), (Contingency::Hard, 5)] {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let scene = sample_scene(&config, contingency, &mut rng)?;
+        let mut world = PhysicsWorld::new(&config, &scene)?;
+        let model = BoxTracking::new(&config, true_line(&config, &scene))?;
+        let filter = HistogramFilter::new(model, grid.clone())?;
+        let states = filter.centres().to_vec();
+        for step in 0..2 {
+            let tip = tip_of(&world);
+            let z = world.scan(&mut rng).ranges;
+            let n = grid.cell_count();
+            let (mut fast, mut slow) = (vec![0.0; n], vec![0.0; n]);
+            filter
+                .model()
+                .log_likelihood_batch(&tip, &states, &z, &mut fast)?;
+            filter
+                .model()
+                .log_likelihood_batch_generic(&tip, &states, &z, &mut slow)?;
+            let max = slow.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            let offset = fast[0] - slow[0];
+            for (c, (f, s)) in fast.iter().zip(&slow).enumerate() {
+                // Relative to the cell's distance from the best: cells the
+                // filter can tell apart from the MAP must agree to rounding.
+                let tolerance = 1e-9 * (1.0 + (max - s).abs());
+                assert!(
+                    (f - s - offset).abs() < tolerance,
+                    "{contingency} seed {seed} step {step} cell {c}: fast {f}, generic {s}"
+                );
+            }
+            for _ in 0..10 {
+                world.step(Vector2::new(0.03, 0.03))?;
+            }
+        }
+    }
+    Ok(())
+}
+
+/// The cell of the grid that holds `w`.
+fn cell_of(grid: &Grid, w: &[f64; 4]) -> Vec<usize> {
+    (0..4)
+        .map(|d| {
+            let i = ((w[d] - grid.lower()[d]) / grid.widths()[d]).floor();
+            (i.max(0.0) as usize).min(grid.bins()[d] - 1)
+        })
+        .collect()
+}
+
+/// The filter concentrates on the truth in a static easy scene: after ten
+/// noisy scans from the start pose, the MAP cell is within one cell of the
+/// truth's in every dimension, and most of the posterior mass in the
+/// target's position `s` (the quantity the reach needs) is within two cells
+/// of it.
+#[test]
+fn filter_concentrates_on_the_truth_in_a_static_easy_scene() -> Result<(), SimError> {
+    let config = ScenarioConfig::default();
+    let grid = Arc::new(config.filter.grid.to_grid()?);
+    for seed in 0..4 {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let scene = sample_scene(&config, Contingency::Easy, &mut rng)?;
+        let world = PhysicsWorld::new(&config, &scene)?;
+        let model = BoxTracking::new(&config, true_line(&config, &scene))?;
+        let truth = truth_of(model.geometry(), &scene);
+        let filter = HistogramFilter::new(model, grid.clone())?;
+        let mut belief = HistogramBelief::uniform(grid.clone());
+        let tip = tip_of(&world);
+        for _ in 0..10 {
+            let z = world.scan(&mut rng).ranges;
+            filter.correct(&mut belief, &tip, &z)?;
+        }
+        let truth_cell = cell_of(&grid, &truth);
+        let mode = belief.mode();
+        let map_cell = cell_of(&grid, &[mode[0], mode[1], mode[2], mode[3]]);
+        let s_marginal = belief.marginal(0)?;
+        let near: f64 = s_marginal
+            .iter()
+            .enumerate()
+            .filter(|(i, _)| i.abs_diff(truth_cell[0]) <= 2)
+            .map(|(_, p)| p)
+            .sum();
+        println!(
+            "seed {seed}: truth {truth:?} cell {truth_cell:?}, MAP cell {map_cell:?}, P(|s bin| <= 2) {near:.3}"
+        );
+        assert!(
+            map_cell
+                .iter()
+                .zip(&truth_cell)
+                .all(|(m, t)| m.abs_diff(*t) <= 1),
+            "seed {seed}: MAP cell {map_cell:?}, truth cell {truth_cell:?}"
+        );
+        assert!(
+            near > 0.9,
+            "seed {seed}: only {near} of the mass near the truth in s"
+        );
+    }
+    Ok(())
+}
+
+/// Bad input to the tracking model is a typed error naming the input.
+#[test]
+fn tracking_model_rejects_bad_input_by_name() -> Result<(), SimError> {
+    let config = ScenarioConfig::default();
+    let mut rng = ChaCha8Rng::seed_from_u64(0);
+    let scene = sample_scene(&config, Contingency::Easy, &mut rng)?;
+    let world = PhysicsWorld::new(&config, &scene)?;
+    let model = BoxTracking::new(&config, true_line(&config, &scene))?;
+    let tip = tip_of(&world);
+    let z = world.noiseless_scan().ranges;
+    let w = [0.0; 4];
+    let message = |r: Result<f64, slag_core::Error>| r.unwrap_err().to_string();
+    let short = message(model.log_likelihood(&tip, &w, &z[..10]));
+    assert!(short.contains("measurement z"), "{short}");
+    let mut nan = z.clone();
+    nan[7] = f64::NAN;
+    let nan = message(model.log_likelihood(&tip, &w, &nan));
+    assert!(nan.contains("measurement z"), "{nan}");
+    let known = message(model.log_likelihood(&tip[..1], &w, &z));
+    assert!(known.contains("known state"), "{known}");
+    let state = message(model.log_likelihood(&tip, &[0.0; 3], &z));
+    assert!(state.contains("uncertain state"), "{state}");
+    let mut out = [0.0; 3];
+    let batch = model
+        .log_likelihood_batch(&tip, &[0.0; 8], &z, &mut out)
+        .unwrap_err()
+        .to_string();
+    assert!(batch.contains("batch"), "{batch}");
+    Ok(())
+}
