@@ -146,3 +146,36 @@ fn smooth_push_matches_rapier_for_a_slow_centred_push() {
     let predicted = m.observe(&x).unwrap()[0];
     assert!((predicted - exact).abs() < 1e-3, "{predicted} vs {exact}");
 }
+
+/// The planned tip path is the executed one: the world's kinematic paddle
+/// goes where it is commanded, even into the target's face (which it then
+/// pushes), and the planning dynamics move the tip the same way.
+#[test]
+fn planned_tip_moves_as_the_world_paddle_does_even_into_the_target() {
+    let target = BoxPose::target(Point2::new(0.02, 0.36), 0.1);
+    let line = true_line(&target);
+    let geometry = BeliefGeometry { line };
+    let (occluder, occluder_size) = common::parked_occluder();
+    let w = geometry.coordinates_of(&target.corner, &occluder.corner, occluder.angle_rad);
+    let scene = common::scene(target, BoxSize::new(0.2, 0.15), occluder, occluder_size);
+    let mut world = common::world(&scene).unwrap();
+    let m = model(line, 0.005);
+    let start = world.paddle_tip();
+    // Aim 3 cm past the corner, into the face, at full speed along y.
+    let mut x = dvector![start.x, start.y, w[0], w[1], w[2], w[3]];
+    let u = dvector![0.004, 0.05];
+    let mut touched = false;
+    let steps = ((target.corner.y + 0.03 - start.y) / (0.05 * 0.1)).ceil() as usize;
+    for _ in 0..steps {
+        x = m.step(&x, &u).unwrap();
+        touched |= world.step(Vector2::new(u[0], u[1])).unwrap().touched_target;
+        let tip = world.paddle_tip();
+        assert!(
+            (tip.x - x[0]).abs() < 1e-9 && (tip.y - x[1]).abs() < 1e-9,
+            "world tip {tip:?}, planned ({}, {})",
+            x[0],
+            x[1]
+        );
+    }
+    assert!(touched, "the test drive never reached the target");
+}

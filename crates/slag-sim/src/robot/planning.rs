@@ -40,6 +40,12 @@ pub struct PlanningModelConfig {
     /// Default `true`; `false` is the ablation that shows pushing is what
     /// makes the hard contingency work.
     pub pushing: bool,
+    /// Whether the planning dynamics stop the tip at the target's front
+    /// face. Default `false` (measured: with `true`, plans drive the tip into
+    /// the face at no cost, and the real paddle, which is not stopped,
+    /// pushes the target and spoils the belief's frame). With `false` the
+    /// tip moves exactly as commanded, as the world's kinematic paddle does.
+    pub target_blocks_tip: bool,
 }
 
 impl Default for PlanningModelConfig {
@@ -48,6 +54,7 @@ impl Default for PlanningModelConfig {
             smoothing_m: 0.005,
             ray_noise_std_m: 0.01,
             pushing: true,
+            target_blocks_tip: false,
         }
     }
 }
@@ -168,10 +175,12 @@ impl Dynamics for PlanningModel {
         check_len("box state", 6, x.len())?;
         check_len("box action", 2, u.len())?;
         let w = [x[2], x[3], x[4], x[5]];
-        let tip = self.blocked_by_target(
-            Point2::new(x[0] + u[0] * self.step_s, x[1] + u[1] * self.step_s),
-            &w,
-        );
+        let moved = Point2::new(x[0] + u[0] * self.step_s, x[1] + u[1] * self.step_s);
+        let tip = if self.config.target_blocks_tip {
+            self.blocked_by_target(moved, &w)
+        } else {
+            moved
+        };
         let (dx, dy) = self.pushed(&tip, &w);
         Ok(dvector![tip.x, tip.y, x[2], dx, dy, x[5]])
     }
