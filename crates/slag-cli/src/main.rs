@@ -4,6 +4,7 @@
 //! slag trial --contingency hard --seed 3
 //! slag experiment --trials 12 --contingency both --jobs 2 --out results/paper
 //! slag config > my.toml && slag trial --config my.toml
+//! slag trial --contingency hard --log hard.mcap --figure hard.svg
 //! ```
 
 use std::path::PathBuf;
@@ -11,8 +12,10 @@ use std::process::ExitCode;
 
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand, ValueEnum};
+use indicatif::{ProgressBar, ProgressStyle};
 use slag_sim::Contingency;
 use slag_sim::experiment::{ExperimentPlan, Progress, run_experiment, summarise};
+use slag_sim::report;
 use slag_sim::trial::{TrialConfig, TrialSummary, run_trial};
 
 /// Belief-space planning for the two-box SLAG scenario.
@@ -53,9 +56,18 @@ enum Command {
         /// Also write the whole trial result (trace, plans) as JSON here.
         #[arg(long)]
         json: Option<PathBuf>,
+        /// Also write an MCAP log of the trial here, for Foxglove: true and
+        /// estimated boxes, paddle, scans, transforms, belief, plans.
+        #[arg(long, value_name = "FILE.mcap")]
+        log: Option<PathBuf>,
+        /// Also draw the trial (true and hypothesis boxes, paddle path,
+        /// pushes, scan rays) here: SVG, or PNG if the name ends in `.png`.
+        #[arg(long, value_name = "FILE.svg")]
+        figure: Option<PathBuf>,
     },
     /// Run the paper's experiment: seeds 0..N per contingency, in parallel,
-    /// resumable, with summary.json, trials.csv and summary.md in DIR.
+    /// resumable, with summary.json, trials.csv, summary.md and the paper's
+    /// Figure 3(c, d) (figure3.svg, figure3.png) in DIR.
     Experiment {
         /// Trials per contingency (seeds 0..N).
         #[arg(long, default_value_t = 12)]
@@ -76,7 +88,7 @@ enum Command {
         #[arg(long)]
         no_push: bool,
     },
-    /// Print the default configuration as TOML.
+    /// Print the default configuration as TOML, every key commented.
     Config,
 }
 
@@ -113,12 +125,30 @@ fn summary_line(s: &TrialSummary) -> String {
     )
 }
 
-struct Lines;
-impl Progress for Lines {
+/// A progress bar on stderr with each finished trial's line printed above
+/// it (the bar is hidden while a line is printed, so lines never mix with
+/// it; without a terminal only the lines appear).
+struct Bar(ProgressBar);
+impl Progress for Bar {
     fn trial_done(&self, summary: &TrialSummary, cached: bool) {
         let tag = if cached { " (finished earlier)" } else { "" };
-        eprintln!("{}{tag}", summary_line(summary));
+        self.0
+            .suspend(|| eprintln!("{}{tag}", summary_line(summary)));
+        self.0.inc(1);
     }
+}
+
+fn progress_bar(total: u64) -> ProgressBar {
+    let bar = ProgressBar::new(total);
+    if let Ok(style) = ProgressStyle::with_template(
+        "{elapsed_precise} [{bar:40.cyan/blue}] {pos}/{len} trials, eta {eta}",
+    ) {
+        bar.set_style(style.progress_chars("=> "));
+    }
+    // Redraw twice a second so the clock runs between trials (a no-op
+    // without a terminal).
+    bar.enable_steady_tick(std::time::Duration::from_millis(500));
+    bar
 }
 
 fn run(cli: Cli) -> Result<()> {
@@ -129,6 +159,8 @@ fn run(cli: Cli) -> Result<()> {
             config,
             no_push,
             json,
+            log,
+            figure,
         } => {
             let config = load(config.as_ref(), no_push)?;
             let result = run_trial(&config, contingency, seed)?;
@@ -155,6 +187,24 @@ fn run(cli: Cli) -> Result<()> {
                 std::fs::write(&path, text)
                     .with_context(|| format!("cannot write {}", path.display()))?;
             }
+            if let Some(path) = log {
+                report::write_trial_mcap(&path, &config, &result)?;
+                println!("log: {}", path.display());
+            }
+            if let Some(path) = figure {
+                let svg = report::trial_figure_svg(&config, &result);
+                let is_png = path
+                    .extension()
+                    .is_some_and(|e| e.eq_ignore_ascii_case("png"));
+                if is_png {
+                    let png = report::svg_to_png(&svg, 2.0, &path)?;
+                    std::fs::write(&path, png)
+                        .with_context(|| format!("cannot write {}", path.display()))?;
+                } else {
+                    report::write_svg_png(&svg, &path, None)?;
+                }
+                println!("figure: {}", path.display());
+            }
         }
         Command::Experiment {
             trials,
@@ -180,8 +230,12 @@ fn run(cli: Cli) -> Result<()> {
                 jobs,
                 out: out.clone(),
             };
-            let all = run_experiment(&plan, &Lines)?;
+            let bar = progress_bar(plan.contingencies.len() as u64 * trials);
+            let outcome = run_experiment(&plan, &Bar(bar.clone()));
+            bar.finish_and_clear();
+            let all = outcome?;
             let summary = summarise(&config, &all, &out)?;
+            report::write_experiment_figure(&out)?;
             for (name, c) in &summary.contingencies {
                 println!(
                     "{name}: success {:.0} %, median filter updates {}, median final error {:.2} cm, max {:.2} cm, {} of {} pushed",
@@ -194,17 +248,13 @@ fn run(cli: Cli) -> Result<()> {
                 );
             }
             println!(
-                "{} trials in {:.1} s; results in {}",
+                "{} trials in {:.1} s; results and figure3.svg/png in {}",
                 all.len(),
                 started.elapsed().as_secs_f64(),
                 out.display()
             );
         }
-        Command::Config => {
-            println!("# slag trial configuration: every field optional; defaults shown.");
-            println!("# Read back with `slag trial --config FILE`; unknown keys are an error.");
-            print!("{}", TrialConfig::default().to_toml_string()?);
-        }
+        Command::Config => print!("{}", report::commented_toml(&TrialConfig::default())?),
     }
     Ok(())
 }

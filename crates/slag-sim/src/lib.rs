@@ -15,6 +15,8 @@
 //! * [`world`]: [`PhysicsWorld`], rapier2d bodies and table friction; the
 //!   robot reaches it only through [`PhysicsWorld::step`] and
 //!   [`PhysicsWorld::scan`].
+//! * [`trial`], [`experiment`]: one seeded trial, and many in parallel.
+//! * [`report`]: MCAP logs, figures and the commented configuration.
 //!
 //! Units are SI (metres, radians, seconds); the world frame has `x` to the
 //! right and `y` away from the robot. The public API speaks nalgebra; glam
@@ -46,6 +48,7 @@ pub mod error;
 pub mod experiment;
 pub mod geometry;
 pub mod laser;
+pub mod report;
 pub mod robot;
 pub mod trial;
 pub mod world;

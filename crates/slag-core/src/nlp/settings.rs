@@ -27,7 +27,7 @@ pub enum HessianApproximation {
 /// Settings of [`Sqp`](crate::nlp::Sqp). Every field has a default (see
 /// [`SqpSettings::default`]); deserialising fills missing fields from it.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
-#[serde(default)]
+#[serde(default, deny_unknown_fields)]
 pub struct SqpSettings {
     /// Maximum number of SQP iterations (one QP step and its trial point each,
     /// accepted or not). Default `200`.

@@ -172,6 +172,7 @@ pub fn run_trial(
         let map_corner = geometry.target_corner(&first.map);
         first.map_error_m = (map_corner - scene.target.corner).norm();
     }
+    record::attach_truth(&mut trace, &scene, &world.truth);
     let total_s = started.elapsed().as_secs_f64();
     let filtering_s = filter.elapsed().as_secs_f64();
     let physics_s = world.physics_time.as_secs_f64();
@@ -197,5 +198,7 @@ pub fn run_trial(
                 total_s,
             },
         },
+        scene,
+        line: geometry.line,
     })
 }

@@ -9,9 +9,37 @@ use slag_core::belief::{BayesFilter, Belief, HistogramBelief, Transition};
 use slag_core::planner::{Observer, Plan, PlanEnd, UpdateEvent, goal_probability};
 
 use super::result::{PlanRecord, UpdateRecord};
+use super::world::StepTruth;
+use crate::contingency::TrueScene;
 use crate::error::SimError;
 use crate::robot::PlanningModel;
 use slag_core::model::Dynamics;
+
+/// The belief's marginal over each of its dimensions (empty where the
+/// belief cannot give one).
+fn marginals(belief: &HistogramBelief) -> Vec<Vec<f64>> {
+    (0..belief.dim())
+        .map(|d| belief.marginal(d).unwrap_or_default())
+        .collect()
+}
+
+/// Fills each record's truth from the world's log: the first record (the
+/// scan before any motion) from the scene, record `k ≥ 1` from control
+/// step `k`.
+pub(crate) fn attach_truth(trace: &mut [UpdateRecord], scene: &TrueScene, steps: &[StepTruth]) {
+    if let Some(first) = trace.first_mut() {
+        first.time_s = 0.0;
+        first.true_target = Some(scene.target);
+        first.true_occluder = Some(scene.occluder);
+        first.pushing_occluder = false;
+    }
+    for (record, step) in trace.iter_mut().skip(1).zip(steps) {
+        record.time_s = step.time_s;
+        record.true_target = Some(step.target);
+        record.true_occluder = Some(step.occluder);
+        record.pushing_occluder = step.touched_occluder;
+    }
+}
 
 fn four(v: &DVector<f64>) -> [f64; 4] {
     [
@@ -58,6 +86,11 @@ impl Recorder {
             hypothesis: None,
             tip: [known[0], known[1]],
             scan: scan.to_vec(),
+            time_s: f64::NAN,
+            true_target: None,
+            true_occluder: None,
+            pushing_occluder: false,
+            marginals: marginals(belief),
         });
         Ok(())
     }
@@ -98,6 +131,11 @@ impl Observer<HistogramBelief> for Recorder {
             hypothesis: self.hypothesis,
             tip: [known[0], known[1]],
             scan: event.measurement.z.iter().copied().collect(),
+            time_s: f64::NAN,
+            true_target: None,
+            true_occluder: None,
+            pushing_occluder: false,
+            marginals: marginals(event.belief),
         });
     }
 

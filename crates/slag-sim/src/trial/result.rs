@@ -5,7 +5,9 @@ use serde::{Deserialize, Serialize};
 use slag_core::nlp::SqpStatus;
 use slag_core::planner::{PlanEnd, Termination};
 
-use crate::contingency::Contingency;
+use crate::contingency::{Contingency, TrueScene};
+use crate::geometry::BoxPose;
+use crate::robot::FrontLine;
 
 /// One filter update.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -25,6 +27,26 @@ pub struct UpdateRecord {
     pub tip: [f64; 2],
     /// The scan's ranges (m).
     pub scan: Vec<f64>,
+    /// Simulated time of the scan (s): 0 for the first scan, then one
+    /// control step (`scenario.control.dt_s`) per update.
+    #[serde(default)]
+    pub time_s: f64,
+    /// The target's true pose at the scan (for logs and figures; the robot
+    /// never reads it).
+    #[serde(default)]
+    pub true_target: Option<BoxPose>,
+    /// The occluder's true pose at the scan.
+    #[serde(default)]
+    pub true_occluder: Option<BoxPose>,
+    /// The paddle pushed on the occluder during the control step before
+    /// the scan (never for the first scan).
+    #[serde(default)]
+    pub pushing_occluder: bool,
+    /// The belief's marginal over each uncertain coordinate
+    /// `(s, dx, dy, dθ)` after the update: bin probabilities in the order
+    /// of the grid's axis centres (`scenario.filter.grid`).
+    #[serde(default)]
+    pub marginals: Vec<Vec<f64>>,
 }
 
 /// One plan.
@@ -99,4 +121,11 @@ pub struct TrialResult {
     pub plans: Vec<PlanRecord>,
     /// The summary.
     pub summary: TrialSummary,
+    /// The scene drawn for the trial: the boxes' initial poses, their sizes
+    /// and physics.
+    pub scene: TrueScene,
+    /// The target's front-face line fitted on the first scan: the frame in
+    /// which the belief's coordinates `(s, dx, dy, dθ)` place the boxes
+    /// ([`crate::robot::BeliefGeometry`]).
+    pub line: FrontLine,
 }

@@ -6,6 +6,7 @@ use nalgebra::{DVector, Point2, Vector2, dvector};
 use rand_chacha::ChaCha8Rng;
 use slag_core::planner::{Measurement, World};
 
+use crate::geometry::BoxPose;
 use crate::world::PhysicsWorld;
 
 /// What the world did at one control step, kept for metrics (the robot
@@ -20,6 +21,12 @@ pub struct StepTruth {
     pub touched_occluder: bool,
     /// The paddle touched the target during the step.
     pub touched_target: bool,
+    /// The target's pose after the step.
+    pub target: BoxPose,
+    /// The occluder's pose after the step.
+    pub occluder: BoxPose,
+    /// Simulated time after the step (s).
+    pub time_s: f64,
 }
 
 /// [`PhysicsWorld`] behind slag-core's [`World`] trait: each planned action
@@ -100,6 +107,9 @@ impl World for BoxWorld {
                 tip: truth.paddle_tip,
                 touched_occluder: report.touched_occluder,
                 touched_target: report.touched_target,
+                target: truth.target,
+                occluder: truth.occluder,
+                time_s: truth.time_s,
             });
             let z = self.scan();
             let known = self.known_state();

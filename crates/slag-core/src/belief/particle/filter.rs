@@ -12,7 +12,7 @@ use crate::error::{Error, Result, check_finite, check_len};
 
 /// Settings of a [`ParticleFilter`].
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(default)]
+#[serde(default, deny_unknown_fields)]
 pub struct ParticleFilterSettings {
     /// Resample when the effective sample size falls below this fraction
     /// of the particle count (dimensionless, in `[0, 1]`; 0 never

@@ -1,0 +1,658 @@
+//! The default configuration as commented TOML: each key under a comment
+//! saying what it is, its unit, and where its default comes from (the
+//! paper, a choice, a measurement).
+//!
+//! The comments are the `///` docs of the configuration structs, kept here
+//! as a table because serde does not carry docs. The tests hold the table
+//! to the configuration: every key and table that the default
+//! configuration prints must have a comment, and every entry must name a
+//! key that exists, so adding a setting without documenting it here fails
+//! the tests.
+
+use crate::error::SimError;
+use crate::trial::TrialConfig;
+
+/// `(dotted key, comment)` for every table and key of [`TrialConfig`]
+/// (keys of `min`/`max` intervals and grid axes are documented once, by
+/// [`generic_doc`]).
+const DOCS: &[(&str, &str)] = &[
+    (
+        "scenario",
+        "The simulated world, the laser and the robot's tracking filter.",
+    ),
+    (
+        "planner",
+        "How the robot plans: the re-planning controller, the smooth planning models and how long each planned action is held.",
+    ),
+    (
+        "scenario.geometry",
+        "Box and paddle sizes, start and nominal positions.",
+    ),
+    ("scenario.laser", "The wrist laser scanner."),
+    ("scenario.control", "Control period and velocity limit."),
+    (
+        "scenario.physics",
+        "Simulation resolution and per-trial physical randomisation.",
+    ),
+    ("scenario.easy", "The easy contingency's placement regions."),
+    ("scenario.hard", "The hard contingency's placement region."),
+    (
+        "scenario.filter",
+        "The robot's tracking settings: histogram grid, beam likelihood, push model, RANSAC.",
+    ),
+    (
+        "scenario.geometry.box_width_m",
+        "Range each box's width (front face) is drawn from per trial (m). Default `[0.12, 0.25]` (choice; the paper's boxes are \"of unknown dimensions\").",
+    ),
+    (
+        "scenario.geometry.box_depth_m",
+        "Range each box's depth (side faces) is drawn from per trial (m). Default `[0.10, 0.20]` (choice).",
+    ),
+    (
+        "scenario.geometry.paddle_width_m",
+        "Paddle extent across, along world `x` (m). Default `0.01` (choice).",
+    ),
+    (
+        "scenario.geometry.paddle_length_m",
+        "Paddle extent along, world `y` (m). Default `0.10` (choice).",
+    ),
+    (
+        "scenario.geometry.paddle_tip_start_m",
+        "World position of the paddle tip at the start of a trial (m). Default `[0.0, 0.0]` (choice).",
+    ),
+    (
+        "scenario.geometry.nominal_target_corner_m",
+        "Nominal world position of the target's front-left corner, the centre of its placement region (m). Default `[0.0, 0.35]`, ~0.35 m ahead of the paddle's start (choice).",
+    ),
+    (
+        "scenario.geometry.start_clearance_m",
+        "Least distance every possible box placement must keep from the paddle and laser at their start pose (m); checked by `ScenarioConfig::validate`. Default `0.03` (choice).",
+    ),
+    (
+        "scenario.laser.num_rays",
+        "Number of rays in the fan. Default `60` (paper).",
+    ),
+    (
+        "scenario.laser.fov_rad",
+        "Full angle of the fan, centred on `+y` (rad), in `(0, π)`. Default `π/3` = 60° (paper).",
+    ),
+    (
+        "scenario.laser.max_range_m",
+        "Maximum range (m): a ray that hits nothing within it reads exactly this. Default `1.0` (choice).",
+    ),
+    (
+        "scenario.laser.noise_sigma_m",
+        "Standard deviation of the Gaussian noise added to each hit's range (m). Default `0.01` (choice).",
+    ),
+    (
+        "scenario.laser.mount_offset_m",
+        "Distance of the laser's origin behind the paddle tip, along the paddle (m); `0.10` puts it at the paddle's back end, the wrist. Default `0.10` (choice).",
+    ),
+    (
+        "scenario.control.dt_s",
+        "Control period: how long one command is held, and the time between two scans (s). Default `0.1` (choice).",
+    ),
+    (
+        "scenario.control.max_speed_mps",
+        "Bound on each velocity component, `‖u‖∞ <= max_speed_mps` (m/s); larger commands are clipped. Default `0.05` (choice).",
+    ),
+    (
+        "scenario.physics.substeps",
+        "Physics steps per control step; the physics step is `control.dt_s / substeps`. Default `10` (choice: 10 ms steps, 0.5 mm of paddle travel at full speed).",
+    ),
+    (
+        "scenario.physics.friction_quadrature_points",
+        "Quadrature points per side of a box's footprint for the table friction integral (`n × n` points). Default `10` (choice: the torque of a spinning square is then within 0.4 % of its closed form).",
+    ),
+    (
+        "scenario.physics.box_mass_kg",
+        "Range each box's mass is drawn from (kg). Default `[0.2, 1.0]` (choice).",
+    ),
+    (
+        "scenario.physics.table_friction",
+        "Range each box's box–table Coulomb friction coefficient is drawn from (dimensionless). Default `[0.3, 0.6]` (choice).",
+    ),
+    (
+        "scenario.physics.contact_friction",
+        "Range the paddle–box (and box–box) contact friction coefficient is drawn from, one per trial (dimensionless). Default `[0.2, 0.5]` (choice).",
+    ),
+    (
+        "scenario.physics.centre_of_friction_max_frac",
+        "Largest offset of a box's centre of friction from its geometric centre, per axis, as a fraction of the box's width (along `x`) and depth (along `y`); each offset is drawn uniformly from `[-f, f]` times the size. At most `1/12` (see `MAX_CENTRE_OF_FRICTION_FRAC`). Default `0.05` (choice).",
+    ),
+    (
+        "scenario.easy.target",
+        "The target's placement region (paper).",
+    ),
+    (
+        "scenario.easy.occluder",
+        "The occluder's placement region relative to the target (paper).",
+    ),
+    (
+        "scenario.easy.max_attempts",
+        "How many joint placements rejection sampling draws before it gives up on finding one without overlap. Default `1000` (choice; with the default regions 2.6 % of draws overlap).",
+    ),
+    (
+        "scenario.easy.target.offset_x_m",
+        "World-`x` offset of the target's front-left corner from the nominal corner (m). Default `[-0.08, 0.08]` (paper: a 16 × 16 cm region).",
+    ),
+    (
+        "scenario.easy.target.offset_y_m",
+        "World-`y` offset of the target's front-left corner from the nominal corner (m). Default `[-0.08, 0.08]` (paper: a 16 × 16 cm region).",
+    ),
+    (
+        "scenario.easy.target.angle_rad",
+        "Orientation of the target (rad). Default `[-π/8, π/8]` (paper: a 45° range).",
+    ),
+    (
+        "scenario.easy.occluder.offset_x_m",
+        "Target-frame `x` of the occluder's front-right corner (m): negative is to the target's left. Default `[-0.20, 0.0]` (paper: a 20 × 20 cm region; its position relative to the target is a choice).",
+    ),
+    (
+        "scenario.easy.occluder.offset_y_m",
+        "Target-frame `y` of the occluder's front-right corner (m): positive is further from the robot than the target's front face. Default `[-0.10, 0.10]` (paper: a 20 × 20 cm region; its position is a choice).",
+    ),
+    (
+        "scenario.easy.occluder.angle_rad",
+        "Orientation of the occluder relative to the target (rad). Default `[-π/18, π/18]` (paper: a 20° range).",
+    ),
+    (
+        "scenario.hard.target",
+        "The pair's placement region, given for the target (paper: the same 16 × 16 cm, 45° region as the easy target).",
+    ),
+    (
+        "scenario.hard.target.offset_x_m",
+        "World-`x` offset of the target's front-left corner from the nominal corner (m). Default `[-0.08, 0.08]` (paper: a 16 × 16 cm region).",
+    ),
+    (
+        "scenario.hard.target.offset_y_m",
+        "World-`y` offset of the target's front-left corner from the nominal corner (m). Default `[-0.08, 0.08]` (paper: a 16 × 16 cm region).",
+    ),
+    (
+        "scenario.hard.target.angle_rad",
+        "Orientation of the target (rad). Default `[-π/8, π/8]` (paper: a 45° range).",
+    ),
+    ("scenario.filter.grid", "The histogram grid."),
+    ("scenario.filter.beam", "The beam likelihood."),
+    (
+        "scenario.filter.nominal_width_m",
+        "Box width the push model and the expected scan assume (m). Default: unset, meaning the middle of `geometry.box_width_m` (0.185 m).",
+    ),
+    (
+        "scenario.filter.nominal_depth_m",
+        "Box depth the expected scan assumes (m). Default: unset, meaning the middle of `geometry.box_depth_m` (0.15 m).",
+    ),
+    ("scenario.filter.process_noise", "Process noise of a push."),
+    ("scenario.filter.ransac", "The front-face fit."),
+    (
+        "scenario.filter.grid.s_m",
+        "`s`, the target's front-left corner along the fitted front line, from the projection of the nominal corner (m). Default 20 bins × 1.2 cm (paper) over `[-0.12, 0.12]` (choice).",
+    ),
+    (
+        "scenario.filter.grid.dx_m",
+        "`dx`, the occluder's front-right corner along the target's front face, from the target's corner (m). Default 10 bins × 2.4 cm (paper) over `[-0.228, 0.012]` (choice: the hard case's `dx = 0` is a bin centre).",
+    ),
+    (
+        "scenario.filter.grid.dy_m",
+        "`dy`, the occluder's front-right corner away from the target's front face (m). Default 10 bins × 2.4 cm (paper) over `[-0.12, 0.12]` (choice).",
+    ),
+    (
+        "scenario.filter.grid.dtheta_rad",
+        "`dθ`, the occluder's orientation relative to the target (rad). Default 10 bins × 0.036 rad (paper) over `[-0.18, 0.18]` (choice).",
+    ),
+    (
+        "scenario.filter.beam.hit_sigma_m",
+        "Standard deviation of the Gaussian hit term (m). Default: unset, meaning `laser.noise_sigma_m` (choice).",
+    ),
+    (
+        "scenario.filter.beam.outlier_weight",
+        "Weight of the outlier term, in `(0, 1)`: the probability that a reading is unrelated to the modelled boxes. Default `0.05` (choice: an unexplained ray then costs ~7 nats instead of zeroing the belief).",
+    ),
+    (
+        "scenario.filter.beam.outlier_no_return_probability",
+        "Probability that an outlier reads \"no return\" (exactly the maximum range) rather than a range uniform over `[0, max_range)`, in `(0, 1)`. Default `0.1` (choice).",
+    ),
+    (
+        "scenario.filter.beam.max_range_m",
+        "Maximum range (m): readings at or beyond it are \"no return\". Default: unset, meaning `laser.max_range_m` (choice).",
+    ),
+    (
+        "scenario.filter.beam.bin_width_spread",
+        "Whether the likelihood of a cell accounts for the cell's width: the hit variance is inflated by the spread of the expected range across the cell and the hit probability of a face edge is averaged over it. Default `true` (\"bins are coarser than the noise\", SCENARIO.md).",
+    ),
+    (
+        "scenario.filter.beam.likelihood_exponent",
+        "Exponent `γ ∈ (0, 1]` on the scan's likelihood (tempering). The cell-spread inflation treats a cell's offset from the truth as independent per ray, but it is common to every ray of a face and to every scan, so a cell's evidence is overcounted as rays and scans accumulate; `γ < 1` tempers it (the paper overstated its noise for the same reason). Default `1.0` (no tempering; see the report).",
+    ),
+    (
+        "scenario.filter.process_noise.s_m",
+        "Along `s` (m). Default `0.0`: the target is assumed not pushed.",
+    ),
+    (
+        "scenario.filter.process_noise.dx_m",
+        "Along `dx` (m). Default `0.003`.",
+    ),
+    (
+        "scenario.filter.process_noise.dy_m",
+        "Along `dy` (m). Default `0.003`.",
+    ),
+    (
+        "scenario.filter.process_noise.dtheta_rad",
+        "Along `dθ` (rad). Default `0.01`.",
+    ),
+    (
+        "scenario.filter.ransac.iterations",
+        "Line hypotheses drawn per extracted line. Default `300` (choice).",
+    ),
+    (
+        "scenario.filter.ransac.inlier_threshold_m",
+        "Largest distance of an inlier from the line (m). Default `0.025`, 2.5 × the laser's default σ (choice).",
+    ),
+    (
+        "scenario.filter.ransac.min_inliers",
+        "Fewest inliers (contiguous in ray order) a face must have. Default `8` (choice: a 12 cm face 0.45 m away spans ~15 rays).",
+    ),
+    (
+        "scenario.filter.ransac.max_gap_rays",
+        "Largest run of non-inlier rays inside one face (rays). Default `2`.",
+    ),
+    (
+        "scenario.filter.ransac.max_lines",
+        "How many lines sequential RANSAC extracts at most. Default `4`.",
+    ),
+    (
+        "scenario.filter.ransac.angle_margin_rad",
+        "A front face's direction may leave the targets' configured angle range by this much (rad). Default `0.2` (choice: excludes side faces, which are turned by ~90°).",
+    ),
+    (
+        "scenario.filter.ransac.seed",
+        "Seed of the RANSAC draws (the fit is deterministic). Default `0`.",
+    ),
+    (
+        "planner.controller",
+        "The re-planning controller. Defaults: k = 15 (paper), ω = 0.5 (paper), plans always goal-directed (paper's hardware run), the hypothesis-ratio divergence test at 0.8 (paper's hardware run), r = 0.01 m, T = 20 knots, α = 0.5, the region scale of `Γ` at four bin widths, SQP to an optimality of 1e-4 in at most 60 iterations (choices, measured: see the source).",
+    ),
+    ("planner.model", "The smooth planning models."),
+    (
+        "planner.action_repeat",
+        "Control steps (each with a scan and a filter update) per planning step: the planner's step is `action_repeat × control.dt_s`. Default 5 (choice: a 20-knot plan then spans 9.5 s, enough to reach the corner 0.35 m away at 0.05 m/s).",
+    ),
+    (
+        "planner.seeds",
+        "Start each goal-directed SQP from the straight, sweep and push templates as well. Default `true`.",
+    ),
+    ("planner.controller.planner", "Settings of plan creation."),
+    (
+        "planner.controller.goal_radius",
+        "Goal radius `r` in the goal residual's units. Box planner default: 0.01 m (choice).",
+    ),
+    (
+        "planner.controller.goal_probability",
+        "Stop once `Θ(b, r, x_g) ≥ ω`. Box planner default: 0.5 (paper).",
+    ),
+    (
+        "planner.controller.min_information",
+        "`ρ`: a diverged plan is abandoned only once its executed part has brought the information term of `J` below `1 − ρ` (`0 ≤ ρ < 1`). Default 0.05.",
+    ),
+    (
+        "planner.controller.max_updates",
+        "Stop after this many filter updates (≥ 1). Box planner default: 400 (choice).",
+    ),
+    (
+        "planner.controller.max_plans",
+        "Stop after this many plans (≥ 1). Box planner default: 40 (choice).",
+    ),
+    (
+        "planner.controller.planner.samples",
+        "Number of samples `k`, the hypothesis included (≥ 2). Box planner default: 15 (paper).",
+    ),
+    (
+        "planner.controller.planner.horizon",
+        "Planning horizon `T` in knots, so `T − 1` actions (≥ 2). Box planner default: 20 (choice).",
+    ),
+    (
+        "planner.controller.planner.action_cost",
+        "Action-cost weight `α ≥ 0` in `J`. Box planner default: 0.5 (choice).",
+    ),
+    (
+        "planner.controller.planner.min_relative_density",
+        "Samples other than the hypothesis are drawn among states whose density is at least this fraction of the mode's (`0 < ε ≤ 1`): the scale-free form of the paper's threshold. Default 0.01.",
+    ),
+    (
+        "planner.controller.planner.transcription",
+        "How Problem 1 is transcribed. Default `Transcription::Shooting` (see its docs and the README's measurements for why).",
+    ),
+    (
+        "planner.controller.planner.weight_form",
+        "How the weights are transcribed (direct transcription only). Default `WeightForm::Log`.",
+    ),
+    (
+        "planner.controller.planner.information_plans",
+        "When the goal-directed plan's nominal final belief is not confident (`Θ(b̄_T) < ω`), replace it by an information-gathering plan without the goal constraint (Algorithm 2, steps 3–5). Box planner default: `false` (paper's hardware run: always goal-directed).",
+    ),
+    (
+        "planner.controller.planner.region_scale",
+        "Per-state-component lengths `S` of the region about each sample in the cost's `Γ = 2Q + H S² Hᵀ + …` (one per component of the whole state, known part first; 0 for known components). Box planner default: four bin widths per uncertain component, 0 for the tip (choice, measured on seeds 0–11: see `trial/config.rs`).",
+    ),
+    (
+        "planner.controller.planner.sqp",
+        "Settings of the SQP solver used for each direct transcription.",
+    ),
+    (
+        "planner.controller.planner.sqp.max_iterations",
+        "Maximum number of SQP iterations (one QP step and its trial point each, accepted or not). Box planner default: `60` (choice, measured with the optimality tolerance).",
+    ),
+    (
+        "planner.controller.planner.sqp.constraint_tolerance",
+        "Largest absolute constraint violation (`|c_j|`, `max(0, g_k)`) that counts as feasible. Default `1e-8`.",
+    ),
+    (
+        "planner.controller.planner.sqp.optimality_tolerance",
+        "First-order optimality tolerance: the infinity norm of the gradient of the Lagrangian at a feasible point and the complementarity `|ν_k g_k|`, both relative to `max(1, ‖∇f‖∞)`. Box planner default: `1e-4` (choice, measured: a trial ≈ 2 s instead of ≈ 5 s, fewer wasted re-plans).",
+    ),
+    (
+        "planner.controller.planner.sqp.step_tolerance",
+        "A feasible point whose QP step, not limited by the trust region, satisfies `‖Δ‖∞ ≤ step_tolerance · (1 + ‖y‖∞)` is converged if the first-order conditions hold to `√optimality_tolerance`. Default `1e-10`.",
+    ),
+    (
+        "planner.controller.planner.sqp.initial_trust_radius",
+        "Initial radius of the infinity-norm trust region. Default `1.0`.",
+    ),
+    (
+        "planner.controller.planner.sqp.min_trust_radius",
+        "The solve stops with `SqpStatus::Stalled` when rejected steps shrink the radius below this. Default `1e-10`.",
+    ),
+    (
+        "planner.controller.planner.sqp.max_trust_radius",
+        "Largest trust radius. Default `1e4`.",
+    ),
+    (
+        "planner.controller.planner.sqp.initial_penalty",
+        "Initial weight `μ` of the ℓ1 constraint penalty in the merit `f + μ (Σ|c_j| + Σ max(0, g_k))`. Default `10.0`.",
+    ),
+    (
+        "planner.controller.planner.sqp.penalty_growth",
+        "Factor by which `μ` grows when the steps do not reduce the (linearised) constraint violation enough. Must exceed 1. Default `10.0`.",
+    ),
+    (
+        "planner.controller.planner.sqp.max_penalty",
+        "Largest penalty weight. Default `1e9`.",
+    ),
+    (
+        "planner.controller.planner.sqp.acceptance_ratio",
+        "A step is accepted when the actual merit reduction is at least this fraction of the reduction the QP model predicts; in `(0, 0.25)`. Default `0.1`.",
+    ),
+    (
+        "planner.controller.planner.sqp.hessian",
+        "The quadratic model used in the QP subproblems. Default `HessianApproximation::Auto`.",
+    ),
+    (
+        "planner.controller.planner.sqp.hessian_regularization",
+        "Added to the diagonal of the problem's objective Hessian (with `HessianApproximation::Problem`); `0` keeps the model exact. Default `0.0`.",
+    ),
+    (
+        "planner.controller.planner.sqp.second_order_correction",
+        "Try a second-order correction step (against the Maratos effect) when a step of a constrained problem is rejected. Default `true`.",
+    ),
+    (
+        "planner.controller.planner.sqp.qp_tolerance",
+        "Feasibility and duality-gap tolerance given to Clarabel for each QP (its own default is `1e-8`; tighter, so that the linearised constraints are met well below `constraint_tolerance`). A QP that fails at this tolerance is retried once at `1e-8`; solves Clarabel finishes only to reduced accuracy are counted in `SqpSolution::qp_reduced_accuracy`. Default `1e-10`.",
+    ),
+    (
+        "planner.controller.planner.sqp.qp_max_iterations",
+        "Maximum interior-point iterations of Clarabel per QP. Default `200`.",
+    ),
+    (
+        "planner.model.smoothing_m",
+        "Softening length `L` of edges and contacts (m). Default 0.005 (choice: half the laser's σ and below the 1.2 cm target bins).",
+    ),
+    (
+        "planner.model.ray_noise_std_m",
+        "Standard deviation of the planning ray's noise (m). Default 0.01, the laser's (choice).",
+    ),
+    (
+        "planner.model.pushing",
+        "Whether the planning dynamics let the paddle push the occluder. Default `true`; `false` is the ablation that shows pushing is what makes the hard contingency work.",
+    ),
+    (
+        "planner.model.target_blocks_tip",
+        "Whether the planning dynamics stop the tip at the target's front face. Default `false` (measured: with `true`, plans drive the tip into the face at no cost, and the real paddle, which is not stopped, pushes the target and spoils the belief's frame). With `false` the tip moves exactly as commanded, as the world's kinematic paddle does.",
+    ),
+    (
+        "planner.controller.divergence",
+        "When the executed belief has diverged from the plan's and it is re-planned.",
+    ),
+    (
+        "planner.controller.divergence.test",
+        "When a plan is abandoned: `hypothesis_ratio` (the hypothesis bin's probability over the next most probable bin's) or `kl_divergence` (`D_KL` of the executed belief from the planned one, in nats). Default `hypothesis_ratio` (paper's hardware run).",
+    ),
+    (
+        "planner.controller.divergence.threshold",
+        "The test's threshold: the ratio below which, or the divergence (nats) above which, the plan is abandoned. Default 0.8 (paper).",
+    ),
+];
+
+/// Keys that are optional (unset by default, so absent from the printed
+/// TOML), printed as commented-out examples in their table.
+const OPTIONAL: &[(&str, &str)] = &[
+    ("scenario.filter.beam.hit_sigma_m", "0.01"),
+    ("scenario.filter.beam.max_range_m", "1.0"),
+    ("scenario.filter.nominal_width_m", "0.185"),
+    ("scenario.filter.nominal_depth_m", "0.15"),
+];
+
+/// The comment of the interval and grid-axis keys, which mean the same in
+/// every table.
+fn generic_doc(key: &str) -> Option<&'static str> {
+    match key.rsplit('.').next()? {
+        "min" => Some("Lower bound (the unit of the table)."),
+        "max" => Some("Upper bound (the unit of the table), not below `min`."),
+        "bins" => Some("Number of equal cells over `[min, max]`."),
+        _ => None,
+    }
+}
+
+/// The comment of the dotted key or table `key`, if documented.
+pub fn config_doc(key: &str) -> Option<&'static str> {
+    DOCS.iter()
+        .find(|(k, _)| *k == key)
+        .map(|(_, d)| *d)
+        .or_else(|| generic_doc(key))
+}
+
+/// Appends `text` as `#` comment lines of at most ~78 columns.
+fn comment(out: &mut String, text: &str) {
+    let mut line = String::from("#");
+    for word in text.split_whitespace() {
+        if line.len() > 1 && line.chars().count() + 1 + word.chars().count() > 78 {
+            out.push_str(&line);
+            out.push('\n');
+            line = String::from("#");
+        }
+        line.push(' ');
+        line.push_str(word);
+    }
+    out.push_str(&line);
+    out.push('\n');
+}
+
+/// The header path of a TOML line `[a.b]`, if it is one.
+fn header(line: &str) -> Option<&str> {
+    let t = line.trim();
+    t.strip_prefix('[')?.strip_suffix(']')
+}
+
+/// The key of a TOML line `key = value`, if it is one.
+fn key_of(line: &str) -> Option<&str> {
+    let (k, _) = line.split_once('=')?;
+    let k = k.trim();
+    (!k.is_empty() && !k.starts_with('#')).then_some(k)
+}
+
+/// Every table and key the configuration prints, as dotted paths, in
+/// order (parent tables that have no key of their own included).
+pub fn config_keys(toml_text: &str) -> Vec<String> {
+    let mut keys: Vec<String> = Vec::new();
+    let mut table = String::new();
+    for line in toml_text.lines() {
+        if let Some(h) = header(line) {
+            let parts: Vec<&str> = h.split('.').collect();
+            for n in 1..=parts.len() {
+                let t = parts[..n].join(".");
+                if !keys.contains(&t) {
+                    keys.push(t);
+                }
+            }
+            table = h.to_string();
+        } else if let Some(k) = key_of(line) {
+            keys.push(if table.is_empty() {
+                k.to_string()
+            } else {
+                format!("{table}.{k}")
+            });
+        }
+    }
+    keys
+}
+
+/// `config` as TOML with a comment above every table and key: the text
+/// `slag config` prints. It reads back as `config`.
+pub fn commented_toml(config: &TrialConfig) -> Result<String, SimError> {
+    let plain = config.to_toml_string()?;
+    let mut out = String::new();
+    comment(
+        &mut out,
+        "slag trial configuration. Every key is optional: a file need only \
+         hold the keys it changes, and the rest keep the defaults shown here. \
+         Read back with `slag trial --config FILE`; an unknown key is an error \
+         that names it. Units are SI (m, rad, s); sources of defaults are marked \
+         (paper), (choice) or measured.",
+    );
+    let mut table = String::new();
+    let mut documented: Vec<String> = Vec::new();
+    let flush_optional = |out: &mut String, table: &str| {
+        for (key, example) in OPTIONAL {
+            if let Some((t, k)) = key.rsplit_once('.')
+                && t == table
+            {
+                if let Some(doc) = config_doc(key) {
+                    comment(out, doc);
+                }
+                out.push_str(&format!("# {k} = {example}\n"));
+            }
+        }
+    };
+    for line in plain.lines() {
+        if let Some(h) = header(line) {
+            flush_optional(&mut out, &table);
+            let parts: Vec<&str> = h.split('.').collect();
+            for n in 1..parts.len() {
+                let parent = parts[..n].join(".");
+                if !documented.contains(&parent) {
+                    if let Some(doc) = config_doc(&parent) {
+                        out.push('\n');
+                        comment(&mut out, &format!("[{parent}]: {doc}"));
+                    }
+                    documented.push(parent);
+                }
+            }
+            out.push('\n');
+            if let Some(doc) = config_doc(h) {
+                comment(&mut out, doc);
+            }
+            documented.push(h.to_string());
+            table = h.to_string();
+            out.push_str(line.trim());
+            out.push('\n');
+        } else if let Some(k) = key_of(line) {
+            let path = if table.is_empty() {
+                k.to_string()
+            } else {
+                format!("{table}.{k}")
+            };
+            if let Some(doc) = config_doc(&path) {
+                comment(&mut out, doc);
+            }
+            out.push_str(line);
+            out.push('\n');
+        } else if !line.trim().is_empty() {
+            out.push_str(line);
+            out.push('\n');
+        }
+    }
+    flush_optional(&mut out, &table);
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn default_toml() -> String {
+        TrialConfig::default()
+            .to_toml_string()
+            .unwrap_or_else(|e| panic!("{e}"))
+    }
+
+    #[test]
+    fn every_default_key_and_table_has_a_comment() {
+        let missing: Vec<String> = config_keys(&default_toml())
+            .into_iter()
+            .filter(|k| config_doc(k).is_none())
+            .collect();
+        assert!(missing.is_empty(), "undocumented keys: {missing:?}");
+    }
+
+    #[test]
+    fn every_comment_names_a_real_key() {
+        let keys = config_keys(&default_toml());
+        let optional: Vec<&str> = OPTIONAL.iter().map(|(k, _)| *k).collect();
+        let stale: Vec<&str> = DOCS
+            .iter()
+            .map(|(k, _)| *k)
+            .filter(|k| !keys.iter().any(|x| x == k) && !optional.contains(k))
+            .collect();
+        assert!(
+            stale.is_empty(),
+            "documented but not in the configuration: {stale:?}"
+        );
+    }
+
+    #[test]
+    fn optional_examples_are_valid_settings() {
+        // Uncommenting every optional example gives a valid configuration.
+        let mut tables: std::collections::BTreeMap<&str, String> = Default::default();
+        for (key, example) in OPTIONAL {
+            let Some((table, k)) = key.rsplit_once('.') else {
+                panic!("{key} has no table");
+            };
+            tables
+                .entry(table)
+                .or_default()
+                .push_str(&format!("{k} = {example}\n"));
+        }
+        let text: String = tables
+            .iter()
+            .map(|(t, body)| format!("[{t}]\n{body}"))
+            .collect();
+        TrialConfig::from_toml_str(&text).unwrap_or_else(|e| panic!("{e}"));
+    }
+
+    #[test]
+    fn commented_toml_reads_back_as_the_configuration() {
+        let config = TrialConfig::default();
+        let text = commented_toml(&config).unwrap_or_else(|e| panic!("{e}"));
+        let back = TrialConfig::from_toml_str(&text).unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(back, config);
+        // Every key line is directly under a comment line.
+        let lines: Vec<&str> = text.lines().collect();
+        for (i, line) in lines.iter().enumerate() {
+            if key_of(line).is_some() || header(line).is_some() {
+                assert!(
+                    i > 0 && lines[i - 1].starts_with('#'),
+                    "no comment above `{line}`"
+                );
+            }
+        }
+    }
+}
