@@ -1,6 +1,9 @@
 #!/usr/bin/env bash
 # The whole test suite: what CI runs and what a developer runs before pushing.
-#   scripts/check.sh          format check, clippy, Rust tests (and Python tests once built)
+#   scripts/check.sh          format check, clippy, Rust tests, then the Python
+#                             package built into a fresh virtualenv and its pytest suite
+# SLAG_WHEEL_PROFILE=release builds the wheel as a user's `pip install .` does
+# (default here: dev, which reuses the Rust test build's artefacts).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -12,3 +15,12 @@ cargo clippy --workspace --all-targets -- -D warnings
 
 echo "== cargo test"
 cargo test --workspace
+
+echo "== Python: pip install .[test] into a fresh virtualenv, then pytest"
+venv="target/check-venv"
+rm -rf "$venv"
+python3 -m venv "$venv"
+"$venv/bin/python" -m pip install --quiet --upgrade pip
+MATURIN_PEP517_ARGS="--profile ${SLAG_WHEEL_PROFILE:-dev}" \
+    "$venv/bin/python" -m pip install --quiet ".[test]"
+"$venv/bin/python" -m pytest -q -p no:cacheprovider tests

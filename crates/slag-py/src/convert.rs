@@ -1,0 +1,295 @@
+//! Crossing the boundary: numpy arrays in and out, Python values to and
+//! from JSON and TOML values (for settings and results).
+
+use numpy::{
+    PyArray1, PyArrayDescrMethods, PyArrayDyn, PyArrayMethods, PyUntypedArray,
+    PyUntypedArrayMethods,
+};
+use pyo3::exceptions::PyTypeError;
+use pyo3::prelude::*;
+use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
+
+use crate::errors::{ConfigError, DimensionError};
+
+/// A real array read from Python: its values (row-major) and shape.
+pub struct Array {
+    /// The values, C order.
+    pub values: Vec<f64>,
+    /// The shape.
+    pub shape: Vec<usize>,
+}
+
+/// Reads `obj` (a numpy array or anything `numpy.asarray` accepts) as
+/// float64. Integer arrays are converted; any other dtype (complex, bool,
+/// string, object) is a `TypeError` naming `what`.
+pub fn read_array(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<Array> {
+    if let Ok(a) = obj.cast::<PyArrayDyn<f64>>() {
+        let ro = a.readonly();
+        let view = ro.as_array();
+        return Ok(Array {
+            values: view.iter().copied().collect(),
+            shape: view.shape().to_vec(),
+        });
+    }
+    if let Ok(f) = obj.cast::<PyFloat>() {
+        return Ok(Array {
+            values: vec![f.value()],
+            shape: vec![],
+        });
+    }
+    let py = obj.py();
+    let np = py.import("numpy")?;
+    let arr = np.call_method1("asarray", (obj,))?;
+    let untyped = arr.cast::<PyUntypedArray>()?;
+    let kind = untyped.dtype().kind();
+    if !matches!(kind, b'f' | b'i' | b'u') {
+        return Err(PyTypeError::new_err(format!(
+            "{what}: need a real (float or integer) array, got dtype {}",
+            untyped.dtype()
+        )));
+    }
+    let as_float = arr.call_method1("astype", ("float64",))?;
+    let a = as_float.cast::<PyArrayDyn<f64>>()?;
+    let ro = a.readonly();
+    let view = ro.as_array();
+    Ok(Array {
+        values: view.iter().copied().collect(),
+        shape: view.shape().to_vec(),
+    })
+}
+
+/// Reads a vector: a 1-D array (or a scalar, when `len` is 1), of length
+/// `len` if given. A wrong shape is a [`DimensionError`].
+pub fn read_vector(obj: &Bound<'_, PyAny>, what: &str, len: Option<usize>) -> PyResult<Vec<f64>> {
+    let a = read_array(obj, what)?;
+    let ok_shape = match a.shape.len() {
+        0 => len.is_none_or(|n| n == 1),
+        1 => len.is_none_or(|n| a.shape[0] == n),
+        _ => false,
+    };
+    if !ok_shape {
+        return Err(DimensionError::new_err(format!(
+            "{what}: expected shape ({},), got {:?}",
+            len.map_or("n".to_string(), |n| n.to_string()),
+            a.shape
+        )));
+    }
+    Ok(a.values)
+}
+
+/// Reads a matrix of shape `(rows, cols)` (`None` for any), C order.
+pub fn read_matrix(
+    obj: &Bound<'_, PyAny>,
+    what: &str,
+    rows: Option<usize>,
+    cols: Option<usize>,
+) -> PyResult<(Vec<f64>, usize, usize)> {
+    let a = read_array(obj, what)?;
+    let fits = a.shape.len() == 2
+        && rows.is_none_or(|r| a.shape[0] == r)
+        && cols.is_none_or(|c| a.shape[1] == c);
+    if !fits {
+        let show = |d: Option<usize>| d.map_or("_".to_string(), |v| v.to_string());
+        return Err(DimensionError::new_err(format!(
+            "{what}: expected shape ({}, {}), got {:?}",
+            show(rows),
+            show(cols),
+            a.shape
+        )));
+    }
+    Ok((a.values, a.shape[0], a.shape[1]))
+}
+
+/// A 1-D float64 numpy array.
+pub fn vector<'py>(py: Python<'py>, values: Vec<f64>) -> Bound<'py, PyArray1<f64>> {
+    PyArray1::from_vec(py, values)
+}
+
+/// A float64 numpy array of `shape` from C-order `values`.
+pub fn array<'py>(
+    py: Python<'py>,
+    values: Vec<f64>,
+    shape: &[usize],
+) -> PyResult<Bound<'py, PyAny>> {
+    let flat = PyArray1::from_vec(py, values);
+    Ok(flat.reshape(shape.to_vec())?.into_any())
+}
+
+/// Rows of equal length as a `(rows, cols)` array; `cols` is used when
+/// there are no rows. Ragged rows are a [`DimensionError`].
+pub fn rows_array<'py, R: AsRef<[f64]>>(
+    py: Python<'py>,
+    rows: &[R],
+    cols: usize,
+    what: &str,
+) -> PyResult<Bound<'py, PyAny>> {
+    let width = rows.first().map_or(cols, |r| r.as_ref().len());
+    let mut values = Vec::with_capacity(rows.len() * width);
+    for r in rows {
+        let r = r.as_ref();
+        if r.len() != width {
+            return Err(DimensionError::new_err(format!(
+                "{what}: rows of different lengths ({width} and {})",
+                r.len()
+            )));
+        }
+        values.extend_from_slice(r);
+    }
+    array(py, values, &[rows.len(), width])
+}
+
+/// A Python value (dict, list, str, bool, int, float, None) as JSON.
+pub fn to_json(obj: &Bound<'_, PyAny>, path: &str) -> PyResult<serde_json::Value> {
+    use serde_json::Value;
+    if obj.is_none() {
+        return Ok(Value::Null);
+    }
+    if let Ok(b) = obj.cast::<PyBool>() {
+        return Ok(Value::Bool(b.is_true()));
+    }
+    if obj.is_instance_of::<PyInt>() {
+        if let Ok(i) = obj.extract::<i64>() {
+            return Ok(Value::from(i));
+        }
+        return Ok(Value::from(obj.extract::<u64>()?));
+    }
+    if let Ok(f) = obj.cast::<PyFloat>() {
+        return Ok(serde_json::Number::from_f64(f.value())
+            .map(Value::Number)
+            .unwrap_or(Value::Null));
+    }
+    if let Ok(s) = obj.cast::<PyString>() {
+        return Ok(Value::String(s.to_str()?.to_string()));
+    }
+    if let Ok(d) = obj.cast::<PyDict>() {
+        let mut map = serde_json::Map::new();
+        for (k, v) in d.iter() {
+            let key: String = k.extract().map_err(|_| {
+                ConfigError::new_err(format!("`{path}`: keys must be strings, got {k:?}"))
+            })?;
+            let sub = if path.is_empty() {
+                key.clone()
+            } else {
+                format!("{path}.{key}")
+            };
+            map.insert(key, to_json(&v, &sub)?);
+        }
+        return Ok(Value::Object(map));
+    }
+    if obj.is_instance_of::<PyList>() || obj.is_instance_of::<PyTuple>() {
+        let items: PyResult<Vec<Value>> = obj
+            .try_iter()?
+            .enumerate()
+            .map(|(i, v)| to_json(&v?, &format!("{path}[{i}]")))
+            .collect();
+        return Ok(Value::Array(items?));
+    }
+    if obj.hasattr("tolist")? {
+        return to_json(&obj.call_method0("tolist")?, path);
+    }
+    Err(ConfigError::new_err(format!(
+        "`{path}`: cannot use a value of type {} here",
+        obj.get_type().name()?
+    )))
+}
+
+/// A JSON value as a Python value (objects as dicts).
+pub fn from_json<'py>(py: Python<'py>, value: &serde_json::Value) -> PyResult<Bound<'py, PyAny>> {
+    use pyo3::IntoPyObjectExt;
+    use serde_json::Value;
+    match value {
+        Value::Null => Ok(py.None().into_bound(py)),
+        Value::Bool(b) => b.into_bound_py_any(py),
+        Value::Number(n) => match (n.as_i64(), n.as_u64()) {
+            (Some(i), _) => i.into_bound_py_any(py),
+            (None, Some(u)) => u.into_bound_py_any(py),
+            _ => n.as_f64().unwrap_or(f64::NAN).into_bound_py_any(py),
+        },
+        Value::String(s) => s.into_bound_py_any(py),
+        Value::Array(items) => {
+            let list = PyList::empty(py);
+            for v in items {
+                list.append(from_json(py, v)?)?;
+            }
+            Ok(list.into_any())
+        }
+        Value::Object(map) => {
+            let dict = PyDict::new(py);
+            for (k, v) in map {
+                dict.set_item(k, from_json(py, v)?)?;
+            }
+            Ok(dict.into_any())
+        }
+    }
+}
+
+/// Deserialises settings of type `T` from a Python dict (or `None` for
+/// the defaults): missing keys keep their defaults, unknown keys and bad
+/// types are a [`ConfigError`] naming them.
+pub fn settings_from<T>(obj: Option<&Bound<'_, PyAny>>, what: &str) -> PyResult<T>
+where
+    T: serde::de::DeserializeOwned + Default,
+{
+    match obj {
+        None => Ok(T::default()),
+        Some(o) if o.is_none() => Ok(T::default()),
+        Some(o) => {
+            let value = to_json(o, "")?;
+            serde_json::from_value(value)
+                .map_err(|e| ConfigError::new_err(format!("invalid {what}: {e}")))
+        }
+    }
+}
+
+/// Serialises a value to a Python dict (through JSON).
+pub fn to_python<'py, T: serde::Serialize>(
+    py: Python<'py>,
+    value: &T,
+) -> PyResult<Bound<'py, PyAny>> {
+    let json = serde_json::to_value(value)
+        .map_err(|e| crate::errors::SlagError::new_err(format!("cannot convert: {e}")))?;
+    from_json(py, &json)
+}
+
+/// A Python dict as a TOML table (for a configuration patch); `None`
+/// values are an error naming the key (TOML has no null).
+pub fn to_toml(obj: &Bound<'_, PyAny>, path: &str) -> PyResult<toml::Value> {
+    let json = to_json(obj, path)?;
+    json_to_toml(&json, path)
+}
+
+fn json_to_toml(value: &serde_json::Value, path: &str) -> PyResult<toml::Value> {
+    use serde_json::Value;
+    Ok(match value {
+        Value::Null => {
+            return Err(ConfigError::new_err(format!(
+                "`{path}`: None is not a configuration value (leave the key out for its default)"
+            )));
+        }
+        Value::Bool(b) => toml::Value::Boolean(*b),
+        Value::Number(n) => match n.as_i64() {
+            Some(i) => toml::Value::Integer(i),
+            None => toml::Value::Float(n.as_f64().unwrap_or(f64::NAN)),
+        },
+        Value::String(s) => toml::Value::String(s.clone()),
+        Value::Array(items) => toml::Value::Array(
+            items
+                .iter()
+                .enumerate()
+                .map(|(i, v)| json_to_toml(v, &format!("{path}[{i}]")))
+                .collect::<PyResult<_>>()?,
+        ),
+        Value::Object(map) => {
+            let mut table = toml::Table::new();
+            for (k, v) in map {
+                let sub = if path.is_empty() {
+                    k.clone()
+                } else {
+                    format!("{path}.{k}")
+                };
+                table.insert(k.clone(), json_to_toml(v, &sub)?);
+            }
+            toml::Value::Table(table)
+        }
+    })
+}

@@ -1,0 +1,526 @@
+//! DirTran, `CreatePlan` and the re-planning controller on any model
+//! (Python-defined or the Rust step-edge domain).
+
+use nalgebra::DVector;
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use slag_core::belief::{
+    BayesFilter, Belief, GaussianTracking, HistogramFilter, ParticleFilter, ParticleFilterSettings,
+};
+use slag_core::model::Dynamics;
+use slag_core::nlp::SqpSettings;
+use slag_core::planner::{
+    Controller, ControllerSettings, DirTranRequest, DirTranSolution, Observer, Plan, PlanEnd,
+    Planner, PlannerSettings, Transcription, UpdateEvent, WeightForm, solve_dirtran as core_solve,
+};
+
+use crate::beliefs::{HistogramBelief, ParticleBelief};
+use crate::convert::{
+    array, read_matrix, read_vector, rows_array, settings_from, to_python, vector,
+};
+use crate::errors::{ConfigError, DimensionError, PyResultOf, without_gil};
+use crate::models::{AnyModel, PyWorld};
+use crate::nlp::status_name;
+
+/// A solve, owned, for conversion to Python once the GIL is back.
+struct SolveData {
+    actions: Vec<Vec<f64>>,
+    states: Vec<f64>,
+    k: usize,
+    t: usize,
+    n: usize,
+    log_weights: Vec<Vec<f64>>,
+    confusion: Vec<f64>,
+    cost: f64,
+    goal_error: f64,
+    goal_directed: bool,
+    status: &'static str,
+    message: String,
+    iterations: usize,
+}
+
+impl SolveData {
+    fn from(s: &DirTranSolution) -> Self {
+        let states = &s.evaluation.states;
+        let k = states.len();
+        let t = states.first().map_or(0, |v| v.len());
+        let n = states
+            .first()
+            .and_then(|v| v.first())
+            .map_or(0, |x| x.len());
+        let (status, message) = status_name(&s.sqp.status);
+        SolveData {
+            actions: s.actions.iter().map(|u| u.as_slice().to_vec()).collect(),
+            states: states
+                .iter()
+                .flatten()
+                .flat_map(|x| x.iter().copied())
+                .collect(),
+            k,
+            t,
+            n,
+            log_weights: s.evaluation.log_weights.clone(),
+            confusion: s.evaluation.confusion.clone(),
+            cost: s.evaluation.cost,
+            goal_error: s.goal_error,
+            goal_directed: s.goal_directed,
+            status,
+            message,
+            iterations: s.sqp.iterations,
+        }
+    }
+
+    fn to_dict<'py>(&self, py: Python<'py>, m: usize) -> PyResult<Bound<'py, PyDict>> {
+        let d = PyDict::new(py);
+        d.set_item("actions", rows_array(py, &self.actions, m, "actions")?)?;
+        d.set_item(
+            "states",
+            array(py, self.states.clone(), &[self.k, self.t, self.n])?,
+        )?;
+        d.set_item(
+            "log_weights",
+            rows_array(py, &self.log_weights, self.t, "log_weights")?,
+        )?;
+        d.set_item("confusion", vector(py, self.confusion.clone()))?;
+        d.set_item("cost", self.cost)?;
+        d.set_item("goal_error", self.goal_error)?;
+        d.set_item("goal_directed", self.goal_directed)?;
+        d.set_item("status", self.status)?;
+        d.set_item("message", &self.message)?;
+        d.set_item("converged", self.status == "converged")?;
+        d.set_item("iterations", self.iterations)?;
+        Ok(d)
+    }
+}
+
+/// A plan, owned.
+struct PlanData {
+    samples: Vec<Vec<f64>>,
+    chosen: SolveData,
+    solves: usize,
+    nominal_goal_probability: Option<f64>,
+    end: Option<PlanEnd>,
+    steps_executed: usize,
+}
+
+impl PlanData {
+    fn from<B>(plan: &Plan<B>) -> Self {
+        PlanData {
+            samples: plan.samples.iter().map(|s| s.as_slice().to_vec()).collect(),
+            chosen: SolveData::from(plan.chosen_solve()),
+            solves: plan.solves.len(),
+            nominal_goal_probability: plan.nominal_goal_probability,
+            end: None,
+            steps_executed: 0,
+        }
+    }
+
+    fn to_dict<'py>(&self, py: Python<'py>, m: usize, n: usize) -> PyResult<Bound<'py, PyDict>> {
+        let d = self.chosen.to_dict(py, m)?;
+        d.set_item("samples", rows_array(py, &self.samples, n, "samples")?)?;
+        let hypothesis = self.samples.first().cloned().unwrap_or_default();
+        d.set_item("hypothesis", vector(py, hypothesis))?;
+        d.set_item("solves", self.solves)?;
+        d.set_item("nominal_goal_probability", self.nominal_goal_probability)?;
+        d.set_item("end", self.end.map(|e| to_python(py, &e)).transpose()?)?;
+        d.set_item("steps_executed", self.steps_executed)?;
+        Ok(d)
+    }
+}
+
+fn samples_arg(obj: &Bound<'_, PyAny>, n: usize) -> PyResultOf<Vec<DVector<f64>>> {
+    let (values, k, _) = read_matrix(obj, "samples", None, Some(n))?;
+    if k < 2 {
+        return Err(ConfigError::new_err(format!(
+            "samples: need the hypothesis and at least one more state, got {k}"
+        ))
+        .into());
+    }
+    Ok(values
+        .chunks_exact(n)
+        .map(DVector::from_column_slice)
+        .collect())
+}
+
+fn transcription_arg(name: &str) -> PyResultOf<Transcription> {
+    match name {
+        "shooting" => Ok(Transcription::Shooting),
+        "direct" => Ok(Transcription::Direct),
+        other => Err(ConfigError::new_err(format!(
+            "transcription: need \"shooting\" or \"direct\", got {other:?}"
+        ))
+        .into()),
+    }
+}
+
+/// Solves one direct transcription `DirTran(x¹..x^k, [x_g,] T)` (Problem 1
+/// of the paper) from the given samples (GIL released).
+///
+/// Args:
+///     model: a Python model or `StepEdgeModel()`.
+///     samples: whole states `(k, n)`, row 0 the hypothesis.
+///     horizon: `T` knots (`T - 1` actions).
+///     action_cost: `α`.
+///     goal: impose the goal constraint on the hypothesis.
+///     initial_actions: `(T - 1, m)` start (zeros by default).
+///     transcription: `"shooting"` or `"direct"`.
+///     sqp: a dict of SQP settings.
+///     region_scale: `(n,)` region lengths `S` of `Γ`, or `None` (`S = I`).
+///
+/// Returns:
+///     dict: `actions` `(T-1, m)`, `states` `(k, T, n)`, `log_weights`
+///     `(k, T)`, `confusion` `(T,)`, `cost`, `goal_error`, `status`,
+///     `converged`, `iterations`.
+#[pyfunction]
+#[pyo3(signature = (model, samples, *, horizon = 20, action_cost = 0.5, goal = true, initial_actions = None, transcription = "shooting", sqp = None, region_scale = None))]
+#[allow(clippy::too_many_arguments)]
+pub fn solve_dirtran<'py>(
+    py: Python<'py>,
+    model: &Bound<'py, PyAny>,
+    samples: &Bound<'py, PyAny>,
+    horizon: usize,
+    action_cost: f64,
+    goal: bool,
+    initial_actions: Option<&Bound<'py, PyAny>>,
+    transcription: &str,
+    sqp: Option<&Bound<'py, PyAny>>,
+    region_scale: Option<&Bound<'py, PyAny>>,
+) -> PyResultOf<Bound<'py, PyDict>> {
+    let model = AnyModel::from_object(model)?;
+    let n = model.layout().dim();
+    let m = model.action_dim();
+    let samples = samples_arg(samples, n)?;
+    if horizon < 2 {
+        return Err(
+            ConfigError::new_err(format!("horizon: need T ≥ 2 knots, got {horizon}")).into(),
+        );
+    }
+    let initial: Vec<DVector<f64>> = match initial_actions {
+        Some(a) => {
+            let (v, _, _) = read_matrix(a, "initial_actions", Some(horizon - 1), Some(m))?;
+            v.chunks_exact(m).map(DVector::from_column_slice).collect()
+        }
+        None => vec![DVector::zeros(m); horizon - 1],
+    };
+    let sqp: SqpSettings = settings_from(sqp, "SQP settings")?;
+    let region = match region_scale {
+        Some(r) if !r.is_none() => Some(read_vector(r, "region_scale", Some(n))?),
+        _ => None,
+    };
+    let transcription = transcription_arg(transcription)?;
+    let data = without_gil(py, || {
+        let request = DirTranRequest {
+            dynamics: &model,
+            observation: &model,
+            goal: goal.then_some(&model),
+            samples: &samples,
+            horizon,
+            action_cost,
+            transcription,
+            weight_form: WeightForm::Log,
+            sqp: &sqp,
+            region_scale: region.as_deref(),
+        };
+        Ok(SolveData::from(&core_solve(&request, &initial)?))
+    })?;
+    Ok(data.to_dict(py, m)?)
+}
+
+/// The filter of a belief: which kind, over the Gaussian tracking model
+/// built from the planning model.
+type Tracking = GaussianTracking<AnyModel, AnyModel>;
+
+fn tracking(model: &AnyModel, static_world: bool) -> PyResultOf<Tracking> {
+    Ok(GaussianTracking::new(
+        model.clone(),
+        model.clone(),
+        static_world,
+    )?)
+}
+
+fn known_arg(obj: &Bound<'_, PyAny>, model: &AnyModel) -> PyResultOf<Vec<f64>> {
+    Ok(read_vector(obj, "known", Some(model.layout().known))?)
+}
+
+fn check_belief_dim(model: &AnyModel, d: usize) -> PyResultOf<()> {
+    let want = model.layout().uncertain;
+    if d != want {
+        return Err(DimensionError::new_err(format!(
+            "belief: the model's uncertain part has {want} dimensions, the belief {d}"
+        ))
+        .into());
+    }
+    Ok(())
+}
+
+#[allow(clippy::too_many_arguments)]
+fn plan_with<F: BayesFilter + Sync>(
+    py: Python<'_>,
+    model: &AnyModel,
+    filter: &F,
+    belief: &F::Belief,
+    known: &[f64],
+    settings: PlannerSettings,
+    seed: u64,
+    radius: f64,
+    omega: f64,
+) -> PyResultOf<PlanData>
+where
+    F::Belief: Send + Sync,
+{
+    without_gil(py, || {
+        let planner = Planner::new(model, model, model, filter, settings)?;
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let samples = planner.draw_samples(belief, known, &mut rng)?;
+        let plan = planner.create_plan(belief, samples, None, radius, omega, true)?;
+        Ok(PlanData::from(&plan))
+    })
+}
+
+/// `CreatePlan` (Algorithm 2): draws the hypothesis (the belief's mode)
+/// and `k - 1` samples with a `ChaCha8(seed)` stream, solves the
+/// goal-directed DirTran and, if its nominal final belief is not confident
+/// and `information_plans` is on, an information-gathering one (GIL released).
+///
+/// Args:
+///     model: a Python model or `StepEdgeModel()`.
+///     belief: a `HistogramBelief` or `ParticleBelief` over the uncertain part.
+///     known: the robot's known state, `(known_dim,)`.
+///     settings: a dict of planner settings (`samples`, `horizon`, ...).
+///     seed: the sampling stream's seed.
+///     goal_radius, goal_probability: `r` and `ω` of `Θ`.
+///     static_world: the uncertain part never moves (skip process updates).
+///     filter: a dict of particle-filter settings (particle beliefs).
+///
+/// Returns:
+///     dict: the chosen solve (as `solve_dirtran`) plus `samples`,
+///     `hypothesis`, `solves`, `nominal_goal_probability`.
+#[pyfunction]
+#[pyo3(signature = (model, belief, known, *, settings = None, seed = 0, goal_radius = 0.01, goal_probability = 0.5, static_world = true, filter = None))]
+#[allow(clippy::too_many_arguments)]
+pub fn create_plan<'py>(
+    py: Python<'py>,
+    model: &Bound<'py, PyAny>,
+    belief: &Bound<'py, PyAny>,
+    known: &Bound<'py, PyAny>,
+    settings: Option<&Bound<'py, PyAny>>,
+    seed: u64,
+    goal_radius: f64,
+    goal_probability: f64,
+    static_world: bool,
+    filter: Option<&Bound<'py, PyAny>>,
+) -> PyResultOf<Bound<'py, PyDict>> {
+    let model = AnyModel::from_object(model)?;
+    let known = known_arg(known, &model)?;
+    let settings: PlannerSettings = settings_from(settings, "planner settings")?;
+    let (m, n) = (model.action_dim(), model.layout().dim());
+    let plan = if let Ok(h) = belief.cast::<HistogramBelief>() {
+        let b = &h.get().inner;
+        check_belief_dim(&model, b.dim())?;
+        let f = HistogramFilter::new(tracking(&model, static_world)?, b.grid().clone())?;
+        plan_with(
+            py,
+            &model,
+            &f,
+            b,
+            &known,
+            settings,
+            seed,
+            goal_radius,
+            goal_probability,
+        )?
+    } else if let Ok(p) = belief.cast::<ParticleBelief>() {
+        let b = &p.get().inner;
+        check_belief_dim(&model, b.dim())?;
+        let fs: ParticleFilterSettings = settings_from(filter, "particle filter settings")?;
+        let f = ParticleFilter::new(tracking(&model, static_world)?, fs)?;
+        plan_with(
+            py,
+            &model,
+            &f,
+            b,
+            &known,
+            settings,
+            seed,
+            goal_radius,
+            goal_probability,
+        )?
+    } else {
+        return Err(pyo3::exceptions::PyTypeError::new_err(
+            "belief: need a slag.HistogramBelief or slag.ParticleBelief",
+        )
+        .into());
+    };
+    Ok(plan.to_dict(py, m, n)?)
+}
+
+/// Records plans and updates of a controller run.
+#[derive(Default)]
+struct Recorder {
+    plans: Vec<PlanData>,
+    known: Vec<Vec<f64>>,
+    z: Vec<Vec<f64>>,
+    action: Vec<Vec<f64>>,
+    theta: Vec<f64>,
+    mode: Vec<Vec<f64>>,
+    plan: Vec<f64>,
+    step: Vec<f64>,
+}
+
+impl<B: Belief> Observer<B> for Recorder {
+    fn on_plan(&mut self, _index: usize, plan: &Plan<B>) {
+        self.plans.push(PlanData::from(plan));
+    }
+    fn on_update(&mut self, e: &UpdateEvent<'_, B>) {
+        self.known.push(e.measurement.known.as_slice().to_vec());
+        self.z.push(e.measurement.z.as_slice().to_vec());
+        self.action.push(e.action.as_slice().to_vec());
+        self.theta.push(e.goal_probability);
+        self.mode.push(e.belief.mode().as_slice().to_vec());
+        self.plan.push(e.plan as f64);
+        self.step.push(e.step as f64);
+    }
+    fn on_plan_end(&mut self, index: usize, end: PlanEnd, steps: usize) {
+        if let Some(p) = self.plans.get_mut(index) {
+            p.end = Some(end);
+            p.steps_executed = steps;
+        }
+    }
+}
+
+/// What a run returned, owned.
+struct RunData<B> {
+    termination: slag_core::planner::Termination,
+    updates: usize,
+    goal_probability: f64,
+    belief: B,
+    recorder: Recorder,
+}
+
+fn run_with<F: BayesFilter + Sync>(
+    py: Python<'_>,
+    model: &AnyModel,
+    filter: &F,
+    belief: F::Belief,
+    world: &mut PyWorld,
+    settings: ControllerSettings,
+    seed: u64,
+) -> PyResultOf<RunData<F::Belief>>
+where
+    F::Belief: Send,
+{
+    without_gil(py, || {
+        let controller = Controller::new(model, model, model, filter, settings)?;
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let mut recorder = Recorder::default();
+        let s = controller.run(belief, world, &mut recorder, &mut rng)?;
+        Ok(RunData {
+            termination: s.termination,
+            updates: s.updates,
+            goal_probability: s.goal_probability,
+            belief: s.belief,
+            recorder,
+        })
+    })
+}
+
+/// Runs the re-planning controller (Algorithm 1) until `Θ ≥ ω` or a limit:
+/// plan, execute in `world`, filter each measurement, re-plan when the
+/// belief diverges (GIL released between callbacks).
+///
+/// Args:
+///     model: a Python model or `StepEdgeModel()` (planning and, through its
+///         Gaussian likelihood, tracking).
+///     belief: the prior, a `HistogramBelief` or `ParticleBelief`.
+///     world: an object with `known_state()` and `execute(u)` returning
+///         `(known, z)` or a list of such pairs.
+///     settings: a dict of controller settings (`goal_radius`,
+///         `goal_probability`, `divergence`, `max_updates`, `planner`, ...).
+///     seed: the planner's sampling stream.
+///     static_world: the uncertain part never moves.
+///     filter: a dict of particle-filter settings (particle beliefs).
+///
+/// Returns:
+///     dict: `termination`, `updates`, `goal_probability`, `belief` (the
+///     final one), `plans` (dicts as `create_plan`'s, with `end` and
+///     `steps_executed`) and per-update arrays `known`, `z`, `action`,
+///     `theta`, `mode`, `plan`, `step`.
+#[pyfunction]
+#[pyo3(signature = (model, belief, world, *, settings = None, seed = 0, static_world = true, filter = None))]
+#[allow(clippy::too_many_arguments)]
+pub fn run_controller<'py>(
+    py: Python<'py>,
+    model: &Bound<'py, PyAny>,
+    belief: &Bound<'py, PyAny>,
+    world: &Bound<'py, PyAny>,
+    settings: Option<&Bound<'py, PyAny>>,
+    seed: u64,
+    static_world: bool,
+    filter: Option<&Bound<'py, PyAny>>,
+) -> PyResultOf<Bound<'py, PyDict>> {
+    let model = AnyModel::from_object(model)?;
+    let settings: ControllerSettings = settings_from(settings, "controller settings")?;
+    let mut world = PyWorld::new(world)?;
+    let (m, n, known_dim) = (
+        model.action_dim(),
+        model.layout().dim(),
+        model.layout().known,
+    );
+    let p = slag_core::model::Observation::observation_dim(&model);
+    let out = PyDict::new(py);
+    let (recorder, d) = if let Ok(h) = belief.cast::<HistogramBelief>() {
+        let b = h.get().inner.clone();
+        check_belief_dim(&model, b.dim())?;
+        let f = HistogramFilter::new(tracking(&model, static_world)?, b.grid().clone())?;
+        let r = run_with(py, &model, &f, b, &mut world, settings, seed)?;
+        out.set_item("belief", HistogramBelief { inner: r.belief })?;
+        out.set_item("termination", to_python(py, &r.termination)?)?;
+        out.set_item("updates", r.updates)?;
+        out.set_item("goal_probability", r.goal_probability)?;
+        let d = h.get().inner.dim();
+        (r.recorder, d)
+    } else if let Ok(pb) = belief.cast::<ParticleBelief>() {
+        let b = pb.get().inner.clone();
+        check_belief_dim(&model, b.dim())?;
+        let fs: ParticleFilterSettings = settings_from(filter, "particle filter settings")?;
+        let f = ParticleFilter::new(tracking(&model, static_world)?, fs)?;
+        let r = run_with(py, &model, &f, b, &mut world, settings, seed)?;
+        out.set_item("belief", ParticleBelief { inner: r.belief })?;
+        out.set_item("termination", to_python(py, &r.termination)?)?;
+        out.set_item("updates", r.updates)?;
+        out.set_item("goal_probability", r.goal_probability)?;
+        let d = pb.get().inner.dim();
+        (r.recorder, d)
+    } else {
+        return Err(pyo3::exceptions::PyTypeError::new_err(
+            "belief: need a slag.HistogramBelief or slag.ParticleBelief",
+        )
+        .into());
+    };
+    let plans: Vec<Bound<'py, PyDict>> = recorder
+        .plans
+        .iter()
+        .map(|p| p.to_dict(py, m, n))
+        .collect::<PyResult<_>>()?;
+    out.set_item("plans", plans)?;
+    out.set_item(
+        "known",
+        rows_array(py, &recorder.known, known_dim, "known")?,
+    )?;
+    out.set_item("z", rows_array(py, &recorder.z, p, "z")?)?;
+    out.set_item("action", rows_array(py, &recorder.action, m, "action")?)?;
+    out.set_item("theta", vector(py, recorder.theta))?;
+    out.set_item("mode", rows_array(py, &recorder.mode, d, "mode")?)?;
+    out.set_item("plan", vector(py, recorder.plan))?;
+    out.set_item("step", vector(py, recorder.step))?;
+    Ok(out)
+}
+
+/// Adds the planning functions to the module.
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(solve_dirtran, m)?)?;
+    m.add_function(wrap_pyfunction!(create_plan, m)?)?;
+    m.add_function(wrap_pyfunction!(run_controller, m)?)
+}

@@ -1,0 +1,71 @@
+"""slag: belief-space planning for robots that act to see.
+
+The box scenario (SLAG, simultaneous localisation and grasping)::
+
+    import slag
+    config = slag.Config({"planner": {"action_repeat": 5}})
+    result = slag.run_trial(config, seed=0, contingency="hard")
+    result.map_error_m          # numpy, one entry per filter update
+    result.summary["success"]
+
+The planner on your own problem: write a model in Python (see
+``slag.StepEdgeModel`` for the Rust reference and ``examples/`` for the same
+domain in Python), then ``slag.solve_dirtran``, ``slag.create_plan`` or
+``slag.run_controller``. The SQP solver on its own: ``slag.minimize``.
+
+Every error is a ``slag.SlagError`` (``ConfigError``, ``DimensionError``,
+``NonFiniteError``, ``ModelError``, ``BeliefError``, ``SolverError``,
+``SimulationError``), except that an exception raised in one of your
+callbacks reaches you as itself, and a dtype that is not real is a
+``TypeError``.
+"""
+
+from ._slag import (
+    BeliefError,
+    Config,
+    ConfigError,
+    DimensionError,
+    HistogramBelief,
+    ModelError,
+    NonFiniteError,
+    ParticleBelief,
+    SimulationError,
+    SlagError,
+    SolverError,
+    SqpResult,
+    StepEdgeModel,
+    TrialResult,
+    __version__,
+    create_plan,
+    default_config_toml,
+    minimize,
+    run_controller,
+    run_experiment,
+    run_trial,
+    solve_dirtran,
+)
+
+__all__ = [
+    "BeliefError",
+    "Config",
+    "ConfigError",
+    "DimensionError",
+    "HistogramBelief",
+    "ModelError",
+    "NonFiniteError",
+    "ParticleBelief",
+    "SimulationError",
+    "SlagError",
+    "SolverError",
+    "SqpResult",
+    "StepEdgeModel",
+    "TrialResult",
+    "__version__",
+    "create_plan",
+    "default_config_toml",
+    "minimize",
+    "run_controller",
+    "run_experiment",
+    "run_trial",
+    "solve_dirtran",
+]

@@ -1,0 +1,191 @@
+"""Type stubs of the compiled core ``slag._slag`` (mirrors the Rust docs)."""
+
+from collections.abc import Callable, Sequence
+from os import PathLike
+from typing import Any, Literal
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+__version__: str
+
+class SlagError(Exception): ...
+class ConfigError(SlagError): ...
+class DimensionError(SlagError): ...
+class NonFiniteError(SlagError): ...
+class ModelError(SlagError): ...
+class BeliefError(SlagError): ...
+class SolverError(SlagError): ...
+class SimulationError(SlagError): ...
+
+Contingency = Literal["easy", "hard"]
+FloatArray = NDArray[np.float64]
+
+class Config:
+    """A whole box-trial configuration, validated on construction."""
+
+    def __init__(self, patch: dict[str, Any] | None = None) -> None: ...
+    @classmethod
+    def from_toml(cls, text: str) -> Config: ...
+    @classmethod
+    def load(cls, path: str | PathLike[str]) -> Config: ...
+    def to_toml(self) -> str: ...
+    def to_dict(self) -> dict[str, Any]: ...
+    def patched(self, patch: dict[str, Any]) -> Config: ...
+
+class TrialResult:
+    """One box trial: per-update traces as numpy arrays, plans, summary."""
+
+    @classmethod
+    def from_json(cls, text: str) -> TrialResult: ...
+    def to_json(self) -> str: ...
+    @property
+    def update(self) -> FloatArray: ...
+    @property
+    def map_error_m(self) -> FloatArray: ...
+    @property
+    def goal_probability(self) -> FloatArray: ...
+    @property
+    def map_estimate(self) -> FloatArray: ...
+    @property
+    def hypothesis(self) -> FloatArray: ...
+    @property
+    def tip(self) -> FloatArray: ...
+    @property
+    def scans(self) -> FloatArray: ...
+    @property
+    def plans(self) -> list[dict[str, Any]]: ...
+    @property
+    def summary(self) -> dict[str, Any]: ...
+    def __len__(self) -> int: ...
+
+def run_trial(
+    config: Config | dict[str, Any] | None = None,
+    seed: int = 0,
+    *,
+    contingency: Contingency = "easy",
+) -> TrialResult: ...
+def run_experiment(
+    config: Config | dict[str, Any] | None = None,
+    *,
+    out: str | PathLike[str],
+    trials: int = 12,
+    contingencies: Sequence[Contingency] = ("easy", "hard"),
+    jobs: int = 1,
+    progress: Callable[[dict[str, Any], bool], object] | None = None,
+) -> dict[str, Any]: ...
+def default_config_toml() -> str: ...
+
+class SqpResult:
+    x: FloatArray
+    objective: float
+    constraint_violation: float
+    status: Literal["converged", "infeasible", "iteration_limit", "stalled", "qp_failure"]
+    message: str
+    converged: bool
+    iterations: int
+    qp_solves: int
+    equality_multipliers: FloatArray
+    inequality_multipliers: FloatArray
+
+Matrix = ArrayLike | tuple[ArrayLike, ArrayLike, ArrayLike] | Any
+VectorFn = Callable[[FloatArray], ArrayLike]
+MatrixFn = Callable[[FloatArray], Matrix]
+
+def minimize(
+    objective: Callable[[FloatArray], float],
+    x0: ArrayLike,
+    *,
+    gradient: VectorFn | None = None,
+    equalities: tuple[VectorFn, MatrixFn] | None = None,
+    inequalities: tuple[VectorFn, MatrixFn] | None = None,
+    bounds: tuple[ArrayLike, ArrayLike] | None = None,
+    hessian: MatrixFn | None = None,
+    settings: dict[str, Any] | None = None,
+) -> SqpResult: ...
+
+class StepEdgeModel:
+    """slag-core's step-edge domain, in Rust."""
+
+    def __init__(self) -> None: ...
+
+class HistogramBelief:
+    def __init__(
+        self,
+        lower: ArrayLike,
+        upper: ArrayLike,
+        bins: Sequence[int],
+        *,
+        probabilities: ArrayLike | None = None,
+        log_density: Callable[[FloatArray], ArrayLike] | None = None,
+    ) -> None: ...
+    @property
+    def probabilities(self) -> FloatArray: ...
+    @property
+    def log_probabilities(self) -> FloatArray: ...
+    @property
+    def centres(self) -> FloatArray: ...
+    @property
+    def lower(self) -> FloatArray: ...
+    @property
+    def upper(self) -> FloatArray: ...
+    @property
+    def bins(self) -> list[int]: ...
+    def mode(self) -> FloatArray: ...
+    def mean(self) -> FloatArray: ...
+    def covariance(self) -> FloatArray: ...
+    def kl_divergence(self, other: HistogramBelief) -> float: ...
+    def ball_probability(self, centre: ArrayLike, radius: float) -> float: ...
+
+class ParticleBelief:
+    def __init__(
+        self, particles: ArrayLike, *, seed: int = 0, log_weights: ArrayLike | None = None
+    ) -> None: ...
+    @property
+    def particles(self) -> FloatArray: ...
+    @property
+    def weights(self) -> FloatArray: ...
+    @property
+    def effective_sample_size(self) -> float: ...
+    def mode(self) -> FloatArray: ...
+    def mean(self) -> FloatArray: ...
+    def ball_probability(self, centre: ArrayLike, radius: float) -> float: ...
+    def __len__(self) -> int: ...
+
+Model = Any  # a StepEdgeModel, or an object as described in slag.models docs
+Belief = HistogramBelief | ParticleBelief
+
+def solve_dirtran(
+    model: Model,
+    samples: ArrayLike,
+    *,
+    horizon: int = 20,
+    action_cost: float = 0.5,
+    goal: bool = True,
+    initial_actions: ArrayLike | None = None,
+    transcription: Literal["shooting", "direct"] = "shooting",
+    sqp: dict[str, Any] | None = None,
+    region_scale: ArrayLike | None = None,
+) -> dict[str, Any]: ...
+def create_plan(
+    model: Model,
+    belief: Belief,
+    known: ArrayLike,
+    *,
+    settings: dict[str, Any] | None = None,
+    seed: int = 0,
+    goal_radius: float = 0.01,
+    goal_probability: float = 0.5,
+    static_world: bool = True,
+    filter: dict[str, Any] | None = None,
+) -> dict[str, Any]: ...
+def run_controller(
+    model: Model,
+    belief: Belief,
+    world: Any,
+    *,
+    settings: dict[str, Any] | None = None,
+    seed: int = 0,
+    static_world: bool = True,
+    filter: dict[str, Any] | None = None,
+) -> dict[str, Any]: ...

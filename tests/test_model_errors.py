@@ -1,0 +1,118 @@
+"""Bad user models and inputs raise typed exceptions; a callback's own
+exception comes back as itself; nothing panics."""
+
+import numpy as np
+import pytest
+
+import slag
+from step_edge import START, StepEdge, StepEdgeWorld, histogram_prior
+
+SAMPLES = np.array([[START, 0.1], [START, -0.1]])
+
+
+class Boom(Exception):
+    pass
+
+
+class RaisingObservation(StepEdge):
+    def observe(self, x):
+        raise Boom("observe failed")
+
+
+class NanDynamics(StepEdge):
+    def step(self, x, u):
+        return np.array([np.nan, x[1]])
+
+
+class WrongShape(StepEdge):
+    def observe(self, x):
+        return np.array([0.5, 0.5])
+
+
+class WrongJacobianShape(StepEdge):
+    def observation_jacobian(self, x):
+        return np.zeros((2, 2))
+
+
+class StringOutput(StepEdge):
+    def goal(self, x):
+        return np.array(["a"])
+
+
+def test_callback_exception_propagates_as_itself():
+    with pytest.raises(Boom, match="observe failed"):
+        slag.solve_dirtran(RaisingObservation(), SAMPLES, horizon=5)
+
+
+def test_callback_exception_in_the_controller_and_world():
+    class BadWorld(StepEdgeWorld):
+        def execute(self, u):
+            raise Boom("world failed")
+
+    with pytest.raises(Boom, match="world failed"):
+        slag.run_controller(StepEdge(), histogram_prior(), BadWorld(0.1))
+    with pytest.raises(Boom):
+        slag.run_controller(RaisingObservation(), histogram_prior(), StepEdgeWorld(0.1))
+
+
+def test_nan_from_a_model_is_a_typed_error():
+    with pytest.raises(slag.NonFiniteError, match="dynamics"):
+        slag.solve_dirtran(NanDynamics(), SAMPLES, horizon=5)
+
+
+def test_wrong_output_shapes_raise_dimension_error():
+    with pytest.raises(slag.DimensionError, match="observation"):
+        slag.solve_dirtran(WrongShape(), SAMPLES, horizon=5)
+    with pytest.raises(slag.DimensionError, match="observation_jacobian"):
+        slag.solve_dirtran(WrongJacobianShape(), SAMPLES, horizon=5)
+    with pytest.raises(TypeError, match="goal"):
+        slag.solve_dirtran(StringOutput(), SAMPLES, horizon=5)
+
+
+def test_wrong_input_shapes_and_dtypes_raise():
+    with pytest.raises(slag.DimensionError, match="samples"):
+        slag.solve_dirtran(StepEdge(), np.zeros((2, 3)))
+    with pytest.raises(slag.DimensionError, match="known"):
+        slag.create_plan(StepEdge(), histogram_prior(), [0.0, 1.0])
+    with pytest.raises(TypeError):
+        slag.solve_dirtran(StepEdge(), SAMPLES.astype(complex))
+    with pytest.raises(slag.DimensionError, match="probabilities"):
+        slag.HistogramBelief([0.0], [1.0], [10], probabilities=np.ones(9))
+    with pytest.raises(slag.DimensionError, match="particles"):
+        slag.ParticleBelief(np.ones(5))
+    with pytest.raises(TypeError, match="belief"):
+        slag.create_plan(StepEdge(), "not a belief", [START])
+
+
+def test_belief_of_the_wrong_dimension():
+    belief = slag.HistogramBelief([0.0, 0.0], [1.0, 1.0], [4, 4])
+    assert belief.probabilities.shape == (4, 4)
+    with pytest.raises(slag.DimensionError, match="uncertain"):
+        slag.create_plan(StepEdge(), belief, [START])
+
+
+def test_bad_model_definitions_and_settings_raise_config_error():
+    class NoNoise:
+        known_dim = uncertain_dim = action_dim = observation_dim = goal_dim = 1
+
+    with pytest.raises(slag.ConfigError, match="noise_covariance"):
+        slag.solve_dirtran(NoNoise(), SAMPLES)
+
+    class NotPositive(StepEdge):
+        noise_covariance = np.array([[-1.0]])
+
+    with pytest.raises(slag.ConfigError, match="noise_covariance"):
+        slag.solve_dirtran(NotPositive(), SAMPLES)
+    with pytest.raises(slag.ConfigError, match="horizon"):
+        slag.create_plan(StepEdge(), histogram_prior(), [START], settings={"horizon": 1})
+    with pytest.raises(slag.ConfigError, match="horizonn"):
+        slag.create_plan(StepEdge(), histogram_prior(), [START], settings={"horizonn": 5})
+    with pytest.raises(slag.ConfigError, match="transcription"):
+        slag.solve_dirtran(StepEdge(), SAMPLES, transcription="magic")
+    with pytest.raises(slag.ConfigError, match="grid"):
+        slag.HistogramBelief([1.0], [0.0], [10])
+
+
+def test_degenerate_belief_raises_belief_error():
+    with pytest.raises(slag.BeliefError):
+        slag.HistogramBelief([0.0], [1.0], [3], probabilities=np.zeros(3))

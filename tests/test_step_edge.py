@@ -1,0 +1,106 @@
+"""The generic API: the step-edge domain written in Python (examples/)
+gives the same plans and the same controller run as slag-core's Rust one."""
+
+import pickle
+
+import numpy as np
+import pytest
+
+import slag
+from step_edge import (
+    GRID_BINS,
+    START,
+    StepEdge,
+    StepEdgeFiniteDifferences,
+    StepEdgeWorld,
+    histogram_prior,
+    prior_log_density,
+)
+
+RUST = slag.StepEdgeModel()
+
+
+@pytest.fixture(scope="module")
+def prior():
+    return histogram_prior()
+
+
+def test_histogram_prior_is_the_bimodal_mixture(prior):
+    p = prior.probabilities
+    assert p.shape == (GRID_BINS,) and abs(p.sum() - 1.0) < 1e-12
+    centres = prior.centres[:, 0]
+    # Closed form: the normalised mixture density at the cell centres.
+    dens = np.exp([prior_log_density(e) for e in centres])
+    np.testing.assert_allclose(p, dens / dens.sum(), rtol=1e-12)
+    assert abs(prior.mean()[0]) < 1e-9, "symmetric about 0"
+    again = pickle.loads(pickle.dumps(prior))
+    np.testing.assert_allclose(again.probabilities, p, rtol=1e-13)
+
+
+@pytest.mark.parametrize("seed", [0, 3])
+def test_python_model_plans_as_the_rust_one(prior, seed):
+    rust = slag.create_plan(RUST, prior, [START], seed=seed)
+    py = slag.create_plan(StepEdge(), prior, [START], seed=seed)
+    assert rust["converged"] and py["converged"]
+    np.testing.assert_array_equal(py["samples"], rust["samples"])
+    np.testing.assert_allclose(py["actions"], rust["actions"], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(py["states"], rust["states"], rtol=0, atol=1e-12)
+    assert py["cost"] == pytest.approx(rust["cost"], abs=1e-12)
+    assert py["iterations"] == rust["iterations"]
+
+
+def test_finite_difference_defaults_give_nearly_the_same_plan(prior):
+    rust = slag.create_plan(RUST, prior, [START], seed=3)
+    fd = slag.create_plan(StepEdgeFiniteDifferences(), prior, [START], seed=3)
+    np.testing.assert_allclose(fd["actions"], rust["actions"], atol=1e-6)
+    assert fd["cost"] == pytest.approx(rust["cost"], rel=1e-6)
+
+
+def test_dirtran_from_samples_matches_and_meets_the_goal():
+    samples = np.array([[START, 0.1], [START, -0.1], [START, 0.05]])
+    rust = slag.solve_dirtran(RUST, samples, horizon=20)
+    py = slag.solve_dirtran(StepEdge(), samples, horizon=20)
+    assert rust["converged"] and py["converged"]
+    np.testing.assert_allclose(py["actions"], rust["actions"], atol=1e-12)
+    assert py["actions"].shape == (19, 1) and py["states"].shape == (3, 20, 2)
+    # The goal constraint: the hypothesis ends over its edge.
+    assert abs(py["states"][0, -1, 0] - 0.1) < 1e-6
+    assert np.all(np.abs(py["actions"]) <= 0.05 + 1e-12)
+
+
+def test_direct_transcription_is_available():
+    samples = np.array([[START, 0.1], [START, -0.1]])
+    r = slag.solve_dirtran(StepEdge(), samples, horizon=5, transcription="direct", sqp={"max_iterations": 5})
+    assert r["actions"].shape == (4, 1)
+
+
+def test_controller_run_with_python_model_matches_rust(prior):
+    edge = 0.093
+    runs = [
+        slag.run_controller(model, prior, StepEdgeWorld(edge, seed=5), seed=7)
+        for model in (RUST, StepEdge())
+    ]
+    rust, py = runs
+    assert rust["termination"] == "goal_reached"
+    assert py["termination"] == rust["termination"]
+    assert py["updates"] == rust["updates"] and len(py["plans"]) == len(rust["plans"])
+    np.testing.assert_allclose(py["known"], rust["known"], atol=1e-12)
+    np.testing.assert_allclose(
+        py["belief"].probabilities, rust["belief"].probabilities, atol=1e-12
+    )
+    # It did its job: the sensor rests over the true edge.
+    assert abs(py["known"][-1, 0] - edge) < 0.02
+    assert py["theta"][-1] >= 0.5
+    assert py["z"].shape == (py["updates"], 1) and py["mode"].shape == (py["updates"], 1)
+
+
+def test_particle_belief_controller_run():
+    rng = np.random.default_rng(0)
+    modes = rng.choice([-0.1, 0.1], size=300)
+    particles = (modes + 0.03 * rng.standard_normal(300))[:, None]
+    belief = slag.ParticleBelief(particles, seed=1)
+    assert belief.particles.shape == (300, 1) and abs(belief.weights.sum() - 1) < 1e-12
+    run = slag.run_controller(StepEdge(), belief, StepEdgeWorld(-0.1, seed=2), seed=3)
+    assert isinstance(run["belief"], slag.ParticleBelief)
+    assert run["termination"] in ("goal_reached", "update_limit", "plan_limit")
+    assert run["updates"] >= 1
