@@ -106,15 +106,12 @@ impl Config {
 
     /// A copy with `patch` merged in (validated).
     fn patched(&self, patch: &Bound<'_, PyAny>) -> PyResultOf<Self> {
-        let mut base = toml::Table::try_from(&self.inner)
-            .map_err(|e| SlagError::new_err(format!("cannot convert the configuration: {e}")))?;
         match to_toml(patch, "")? {
-            toml::Value::Table(p) => merge(&mut base, p),
-            _ => return Err(ConfigError::new_err("a configuration patch must be a dict").into()),
+            toml::Value::Table(p) => Ok(Self {
+                inner: self.inner.patched(p)?,
+            }),
+            _ => Err(ConfigError::new_err("a configuration patch must be a dict").into()),
         }
-        let text = toml::to_string(&base)
-            .map_err(|e| SlagError::new_err(format!("cannot write the configuration: {e}")))?;
-        parse_toml(&text)
     }
 
     fn __eq__(&self, other: &Self) -> bool {
@@ -128,19 +125,6 @@ impl Config {
     fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResultOf<(Bound<'py, PyAny>, (String,))> {
         let text = slf.get().inner.to_toml_string()?;
         Ok((slf.get_type().getattr("from_toml")?, (text,)))
-    }
-}
-
-/// Deep merge (tables key by key), as `TrialConfig::from_toml_str` does
-/// over the defaults; here over another configuration.
-fn merge(base: &mut toml::Table, patch: toml::Table) {
-    for (key, value) in patch {
-        match (base.get_mut(&key), value) {
-            (Some(toml::Value::Table(b)), toml::Value::Table(p)) => merge(b, p),
-            (_, v) => {
-                base.insert(key, v);
-            }
-        }
     }
 }
 

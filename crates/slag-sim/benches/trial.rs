@@ -32,15 +32,12 @@ fn bench(c: &mut Criterion) {
     filter
         .correct(&mut belief, &[tip.x, tip.y], &scan.ranges)
         .expect("first update");
-    let model = PlanningModel {
-        geometry: BeliefGeometry { line },
-        step_s: scenario.control.dt_s * config.planner.action_repeat as f64,
-        max_speed_mps: scenario.control.max_speed_mps,
-        laser_offset_m: scenario.laser.mount_offset_m,
-        max_range_m: scenario.laser.max_range_m,
-        paddle_half_width_m: 0.5 * scenario.geometry.paddle_width_m,
-        config: config.planner.model.clone(),
-    };
+    let model = PlanningModel::new(
+        scenario,
+        BeliefGeometry { line },
+        config.planner.action_repeat,
+        config.planner.model.clone(),
+    );
     let seeds = BoxSeeds {
         model: &model,
         push_depth_m: 0.03,

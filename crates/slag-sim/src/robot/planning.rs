@@ -13,6 +13,7 @@ use nalgebra::{DMatrix, DVector, Point2, Vector2, dvector};
 use serde::{Deserialize, Serialize};
 
 use super::state::BeliefGeometry;
+use crate::config::ScenarioConfig;
 use slag_core::Result;
 use slag_core::error::check_len;
 use slag_core::model::{ActionBounds, Dynamics, Goal, Observation, StateLayout};
@@ -80,6 +81,26 @@ pub struct PlanningModel {
 }
 
 impl PlanningModel {
+    /// The planning models of `scenario`'s robot on the belief frame
+    /// `geometry`, each planning step holding its action for
+    /// `action_repeat` control steps.
+    pub fn new(
+        scenario: &ScenarioConfig,
+        geometry: BeliefGeometry,
+        action_repeat: usize,
+        config: PlanningModelConfig,
+    ) -> Self {
+        Self {
+            geometry,
+            step_s: scenario.control.dt_s * action_repeat as f64,
+            max_speed_mps: scenario.control.max_speed_mps,
+            laser_offset_m: scenario.laser.mount_offset_m,
+            max_range_m: scenario.laser.max_range_m,
+            paddle_half_width_m: 0.5 * scenario.geometry.paddle_width_m,
+            config,
+        }
+    }
+
     /// The softening length `L`.
     pub fn smoothing_m(&self) -> f64 {
         self.config.smoothing_m

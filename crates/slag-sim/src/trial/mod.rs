@@ -54,7 +54,17 @@ impl TrialConfig {
             reason: e.to_string(),
         };
         let patch: toml::Table = toml::from_str(text).map_err(|e| parse(&e))?;
-        let mut base = toml::Table::try_from(Self::default()).map_err(|e| parse(&e))?;
+        Self::default().patched(patch)
+    }
+
+    /// This configuration with `patch` deep-merged in (tables key by key,
+    /// anything else replaced), validated. An unknown key is an error
+    /// naming it.
+    pub fn patched(&self, patch: toml::Table) -> Result<Self, SimError> {
+        let parse = |e: &dyn std::fmt::Display| SimError::Parse {
+            reason: e.to_string(),
+        };
+        let mut base = toml::Table::try_from(self).map_err(|e| parse(&e))?;
         merge(&mut base, patch);
         let config: Self = toml::Value::Table(base).try_into().map_err(|e| parse(&e))?;
         config.validate()?;
@@ -128,15 +138,12 @@ pub fn run_trial(
         .correct(&mut belief, known.as_slice(), &first)
         .map_err(SimError::from)?;
 
-    let model = PlanningModel {
+    let model = PlanningModel::new(
+        scenario,
         geometry,
-        step_s: scenario.control.dt_s * config.planner.action_repeat as f64,
-        max_speed_mps: scenario.control.max_speed_mps,
-        laser_offset_m: scenario.laser.mount_offset_m,
-        max_range_m: scenario.laser.max_range_m,
-        paddle_half_width_m: 0.5 * scenario.geometry.paddle_width_m,
-        config: config.planner.model.clone(),
-    };
+        config.planner.action_repeat,
+        config.planner.model.clone(),
+    );
     let seeds = BoxSeeds {
         model: &model,
         push_depth_m: 0.03,
