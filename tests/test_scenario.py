@@ -17,14 +17,15 @@ ROOT = pathlib.Path(__file__).resolve().parent.parent
 
 
 def cli_binary():
-    """The `slag` binary: $SLAG_CLI, else the workspace's debug or release build."""
+    """The `slag` binary: $SLAG_CLI, else the workspace's debug build, brought
+    up to date with this checkout's sources by `cargo build` (a no-op after
+    `cargo test --workspace`; a stale binary would compare other code)."""
     if os.environ.get("SLAG_CLI"):
         return os.environ["SLAG_CLI"]
-    built = [ROOT / "target" / p / "slag" for p in ("debug", "release")]
-    built = [p for p in built if p.exists()]
-    if built:
-        return str(max(built, key=lambda p: p.stat().st_mtime))  # the freshest build
-    return shutil.which("slag")
+    if shutil.which("cargo") is None:
+        return shutil.which("slag")
+    subprocess.run(["cargo", "build", "--quiet", "-p", "slag-cli"], cwd=ROOT, check=True)
+    return str(ROOT / "target" / "debug" / "slag")
 
 
 def test_defaults_round_trip_through_toml_and_dict():
