@@ -142,6 +142,17 @@ pub struct BeamConfig {
     /// accumulate; `γ < 1` tempers it (the paper overstated its noise for
     /// the same reason). Default `1.0` (no tempering; see the report).
     pub likelihood_exponent: f64,
+    /// Whether each ray takes the boxes' unknown widths at their most
+    /// favourable for its own reading (a profile likelihood: a return lets
+    /// a front face reach as far as `geometry.box_width_m.max`, a no return
+    /// ends it at `min`) instead of averaging them over their uniform prior.
+    /// Averaged, every ray and every scan multiplies in its own
+    /// `P(width ≥ c)` although each width is one unknown shared by all of
+    /// them, which favours the narrowest boxes the scans allow. Depths stay
+    /// averaged (past a side face's end a ray often returns from the other
+    /// box). Default `true` (measured on the paper's experiment, seeds
+    /// 0–11: successes easy 11 → 12 of 12, hard 6 → 8 of 12).
+    pub profile_box_widths: bool,
 }
 
 impl Default for BeamConfig {
@@ -153,6 +164,7 @@ impl Default for BeamConfig {
             max_range_m: None,
             bin_width_spread: true,
             likelihood_exponent: 1.0,
+            profile_box_widths: true,
         }
     }
 }

@@ -225,6 +225,10 @@ const DOCS: &[(&str, &str)] = &[
         "Exponent `γ ∈ (0, 1]` on the scan's likelihood (tempering). The cell-spread inflation treats a cell's offset from the truth as independent per ray, but it is common to every ray of a face and to every scan, so a cell's evidence is overcounted as rays and scans accumulate; `γ < 1` tempers it (the paper overstated its noise for the same reason). Default `1.0` (no tempering; see the report).",
     ),
     (
+        "scenario.filter.beam.profile_box_widths",
+        "Whether each ray takes the boxes' unknown widths at their most favourable for its own reading (a profile likelihood: a return lets a front face reach as far as `geometry.box_width_m.max`, a no return ends it at `min`) instead of averaging them over their uniform prior. Averaged, every ray and scan multiplies in its own `P(width ≥ c)` although each width is one shared unknown, which favours the narrowest boxes the scans allow. Depths stay averaged. Default `true` (measured).",
+    ),
+    (
         "scenario.filter.process_noise.s_m",
         "Along `s` (m). Default `0.0`: the target is assumed not pushed.",
     ),

@@ -54,6 +54,47 @@ pub(crate) struct Extent {
     pub certain: f64,
     /// Length it has at most (m).
     pub max: f64,
+    /// Whether a ray takes the length at its most favourable for its own
+    /// reading ([`Extent::given`]) instead of averaging over the prior.
+    pub profile: bool,
+}
+
+impl Extent {
+    /// A face of length uniform over `[certain, max]`, averaged over.
+    pub const fn uniform(certain: f64, max: f64) -> Self {
+        Self {
+            certain,
+            max,
+            profile: false,
+        }
+    }
+
+    /// The length a ray with `reading` uses. Averaged over the prior, each
+    /// ray and each scan multiplies in its own `P(ℓ ≥ c)`, although `ℓ` is
+    /// one unknown shared by all of them: the product sharpens scan after
+    /// scan into a preference for the shortest box the readings allow,
+    /// where the evidence only says which lengths are possible. With
+    /// `profile`, a ray that returns takes the face as long as it can be
+    /// (`max`), a no return as short as it can be (`certain`): the reading
+    /// decides where the face ends, so a state is never favoured for where
+    /// its far edge falls between `certain` and `max`, only ruled out when
+    /// no admissible length explains a ray.
+    #[inline]
+    pub fn given(&self, reading: &RayReading) -> Extent {
+        if !self.profile {
+            return *self;
+        }
+        let length = if reading.no_return {
+            self.certain
+        } else {
+            self.max
+        };
+        Extent {
+            certain: length,
+            max: length,
+            profile: true,
+        }
+    }
 }
 
 /// Variances of the face anchor's moves within one grid cell.
@@ -154,10 +195,7 @@ impl FaceRay {
             norm: 0.0,
         },
         c_var: 0.0,
-        extent: Extent {
-            certain: 0.0,
-            max: 0.0,
-        },
+        extent: Extent::uniform(0.0, 0.0),
     };
 
     /// The face's component for the anchor `(k, j)` (see
@@ -168,7 +206,7 @@ impl FaceRay {
             return Component::NONE;
         }
         let mu = k * self.inv;
-        let q = coverage(mu * self.dt - j, self.c_var, &self.extent);
+        let q = coverage(mu * self.dt - j, self.c_var, &self.extent.given(reading));
         if q <= 0.0 || q.is_nan() {
             return Component::NONE;
         }
@@ -221,10 +259,34 @@ pub(crate) fn coverage(c: f64, c_var: f64, extent: &Extent) -> f64 {
 mod tests {
     use super::*;
 
-    const EXTENT: Extent = Extent {
-        certain: 0.12,
-        max: 0.25,
-    };
+    const EXTENT: Extent = Extent::uniform(0.12, 0.25);
+
+    /// With `profile`, a return lets the face reach `max` and a no return
+    /// ends it at `certain`: a ray between them is explained either way,
+    /// so its coverage no longer depends on where in `[certain, max]` the
+    /// crossing falls; outside, nothing changes.
+    #[test]
+    fn a_profiled_width_follows_the_reading() {
+        let config = crate::ScenarioConfig::default();
+        let beam = super::super::beam::BeamParams::new(&config);
+        let (hit, miss) = (beam.reading(0.5), beam.reading(10.0));
+        assert!(!hit.no_return && miss.no_return);
+        let profiled = Extent {
+            profile: true,
+            ..EXTENT
+        };
+        assert_eq!(EXTENT.given(&hit), EXTENT);
+        for c in [0.13, 0.185, 0.24] {
+            assert_eq!(coverage(c, 0.0, &profiled.given(&hit)), 1.0, "c = {c}");
+            assert_eq!(coverage(c, 0.0, &profiled.given(&miss)), 0.0, "c = {c}");
+            let averaged = coverage(c, 0.0, &EXTENT);
+            assert!(averaged > 0.0 && averaged < 1.0);
+        }
+        for (c, q) in [(0.05, 1.0), (0.3, 0.0)] {
+            assert_eq!(coverage(c, 0.0, &profiled.given(&hit)), q);
+            assert_eq!(coverage(c, 0.0, &profiled.given(&miss)), q);
+        }
+    }
 
     #[test]
     fn coverage_is_the_cell_ramp_times_the_size_prior() {
@@ -242,10 +304,7 @@ mod tests {
         assert_eq!(coverage(0.0, 0.0, &EXTENT), 1.0);
         assert_eq!(coverage(-1e-12, 0.0, &EXTENT), 0.0);
         // A fixed size: a step at it, ramped over the cell.
-        let fixed = Extent {
-            certain: 0.2,
-            max: 0.2,
-        };
+        let fixed = Extent::uniform(0.2, 0.2);
         assert!((coverage(0.2, var, &fixed) - 0.5).abs() < 1e-12);
         assert_eq!(coverage(0.2 + 1e-12, 0.0, &fixed), 0.0);
     }

@@ -242,7 +242,7 @@ struct RayConsts {
 
 impl RayConsts {
     fn new(fr: &FaceRay, reading: &RayReading, step_k: f64) -> Self {
-        let e = fr.extent;
+        let e = fr.extent.given(reading);
         let x_step = -step_k * fr.inv;
         let m = (3.0 * fr.c_var).sqrt();
         let mid = 0.5 * (e.certain + e.max);

@@ -28,6 +28,11 @@
 //!   probability `P(ℓ ≥ c)`, 1 up to the minimum size, falling linearly to
 //!   0 at the maximum; with the remaining probability it goes on to what is
 //!   behind (the other box, or nothing: a no return).
+//!   The widths, by default (`filter.beam.profile_box_widths`), are
+//!   instead taken per ray at their most favourable for its reading: a
+//!   return lets a front face reach the maximum width, a no return ends it
+//!   at the minimum (the width is one unknown shared by every ray and scan;
+//!   averaging it per ray overcounts the prior's slope).
 //! * **First hit.** With `q` the probability of entering a box through a
 //!   face, the first-hit probabilities are `π_k = q_k (1 − Σ q_j)` over the
 //!   other box's faces `j` nearer than `k` (the two boxes' sizes are
@@ -159,6 +164,7 @@ impl BoxTracking {
                 &config.geometry,
                 &grid,
                 config.filter.beam.bin_width_spread,
+                config.filter.beam.profile_box_widths,
             ),
             beam: BeamParams::new(config),
             laser,

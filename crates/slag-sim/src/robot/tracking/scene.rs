@@ -36,8 +36,15 @@ pub(crate) struct BoxFaces {
 impl BoxFaces {
     /// The faces for `line`, with box sizes from `geometry` and, if
     /// `bin_spread`, the cell spreads of `grid` (dimensions `(s, dx, dy,
-    /// dθ)`).
-    pub fn new(line: &FrontLine, geometry: &GeometryConfig, grid: &Grid, bin_spread: bool) -> Self {
+    /// dθ)`). With `profile_widths` each ray takes the unknown widths at
+    /// their most favourable for its reading (see `Extent::given`).
+    pub fn new(
+        line: &FrontLine,
+        geometry: &GeometryConfig,
+        grid: &Grid,
+        bin_spread: bool,
+        profile_widths: bool,
+    ) -> Self {
         let var = |j: usize| {
             if bin_spread {
                 grid.widths().get(j).map_or(0.0, |h| h * h / 12.0)
@@ -53,11 +60,12 @@ impl BoxFaces {
             width: Extent {
                 certain: geometry.box_width_m.min,
                 max: geometry.box_width_m.max,
+                profile: profile_widths,
             },
-            depth: Extent {
-                certain: geometry.box_depth_m.min,
-                max: geometry.box_depth_m.max,
-            },
+            // (Depths stay averaged: a ray past a side face's end often
+            // returns from the other box behind it, so a return does not
+            // say the side face reached it.)
+            depth: Extent::uniform(geometry.box_depth_m.min, geometry.box_depth_m.max),
             target_spread: CellSpread {
                 along: var(0),
                 normal: 0.0,
