@@ -9,7 +9,9 @@ mod common;
 use nalgebra::{Point2, Vector2};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
-use slag_core::belief::{Belief, Grid, HistogramBelief, HistogramFilter, TrackingModel};
+use slag_core::belief::{
+    Belief, Grid, HistogramBelief, HistogramFilter, TrackingModel, Transition,
+};
 use slag_sim::robot::{BeliefGeometry, BoxTracking, FrontLine};
 use slag_sim::{
     BoxPose, Contingency, PhysicsWorld, ScenarioConfig, SimError, TrueScene, sample_scene,
@@ -276,5 +278,53 @@ fn tracking_model_rejects_bad_input_by_name() -> Result<(), SimError> {
         .unwrap_err()
         .to_string();
     assert!(batch.contains("batch"), "{batch}");
+    Ok(())
+}
+
+/// `may_move` is conservative: over random paddle moves near and into the
+/// occluders of the grid, whenever some cell's occluder is pushed it says
+/// `true`; and it does say `false` for moves away from the boxes (so the
+/// filter skips the process update there).
+#[test]
+fn may_move_never_hides_a_push() -> Result<(), SimError> {
+    use rand::Rng;
+    let config = ScenarioConfig::default();
+    let grid = Arc::new(config.filter.grid.to_grid()?);
+    let mut rng = ChaCha8Rng::seed_from_u64(4);
+    let scene = sample_scene(&config, Contingency::Hard, &mut rng)?;
+    let model = BoxTracking::new(&config, true_line(&config, &scene))?;
+    let filter = HistogramFilter::new(model, grid)?;
+    let centres = filter.centres().to_vec();
+    let model = filter.model();
+    let corner = scene.target.corner;
+    let (mut pushes, mut skipped) = (0, 0);
+    for _ in 0..400 {
+        let before = [
+            corner.x + rng.random_range(-0.3..0.15),
+            corner.y + rng.random_range(-0.25..0.15),
+        ];
+        let after = [
+            before[0] + rng.random_range(-0.03..0.03),
+            before[1] + rng.random_range(-0.03..0.03),
+        ];
+        let transition = Transition {
+            known_before: &before,
+            action: &[0.0, 0.0],
+            known_after: &after,
+        };
+        let may = model.may_move(&transition, &centres)?;
+        let mut out = [0.0; 4];
+        let mut moved = false;
+        for w in centres.chunks_exact(4) {
+            moved |= model.propagate(&transition, w, &mut out)?;
+        }
+        assert!(may || !moved, "a push hidden: {before:?} -> {after:?}");
+        pushes += usize::from(moved);
+        skipped += usize::from(!may);
+    }
+    assert!(
+        pushes > 20 && skipped > 20,
+        "{pushes} pushes, {skipped} skipped"
+    );
     Ok(())
 }

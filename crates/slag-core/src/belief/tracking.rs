@@ -86,6 +86,14 @@ pub trait TrackingModel {
         Ok(false)
     }
 
+    /// Whether [`TrackingModel::propagate`] may return `true` for any of
+    /// `states` (uncertain states, concatenated) under `transition`: a
+    /// cheap, conservative test that lets a filter skip asking every state.
+    /// `false` must mean that no state of `states` moves. Default `true`.
+    fn may_move(&self, _transition: &Transition<'_>, _states: &[f64]) -> Result<bool> {
+        Ok(true)
+    }
+
     /// Standard deviation of the process noise per uncertain component
     /// (added after [`TrackingModel::propagate`] when the world moved), or
     /// `None` for none. Default: `None`.

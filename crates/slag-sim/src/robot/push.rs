@@ -64,6 +64,41 @@ impl PushModel {
         (tip - corner).dot(normal) + self.paddle_half_width_m * normal.x.abs()
     }
 
+    /// Whether [`PushModel::push`] may push the occluder of any state whose
+    /// corner coordinates lie in `u = s + dx ∈ [u.0, u.1]`, `dy ∈ [dy.0,
+    /// dy.1]` and whose orientation is one of `dthetas`, for the tip moving
+    /// from `tip_before` to `tip_after`. Conservative: `false` means none
+    /// is pushed. Per orientation, a push needs the tip to advance along the
+    /// face normal and to end past the face; the penetration is affine in
+    /// `(u, dy)`, so its largest value is at a corner of the box.
+    pub(crate) fn may_push_any(
+        &self,
+        geometry: &BeliefGeometry,
+        u: (f64, f64),
+        dy: (f64, f64),
+        dthetas: &[f64],
+        tip_before: &Point2<f64>,
+        tip_after: &Point2<f64>,
+    ) -> bool {
+        let line = &geometry.line;
+        let (e1, e2) = (line.along(), line.normal());
+        let base = line.point_at(0.0);
+        dthetas.iter().any(|&dtheta| {
+            let angle = line.angle_rad + dtheta;
+            let normal = Vector2::new(-angle.sin(), angle.cos());
+            let advance = (tip_after - tip_before).dot(&normal);
+            if advance.is_nan() || advance <= 0.0 {
+                return false;
+            }
+            let (a, b) = (e1.dot(&normal), e2.dot(&normal));
+            let deepest = self.penetration(&base, &normal, tip_after)
+                - (u.0 * a).min(u.1 * a)
+                - (dy.0 * b).min(dy.1 * b);
+            // (NaN never pushes, as in `push`.)
+            deepest > 0.0
+        })
+    }
+
     /// The uncertain state `w = (s, dx, dy, dθ)` after the paddle tip moved
     /// from `tip_before` to `tip_after`, or `None` when the paddle does not
     /// push the occluder of `w` (see the module documentation). Pure:

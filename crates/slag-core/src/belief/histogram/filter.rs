@@ -156,6 +156,9 @@ impl<M: TrackingModel> HistogramFilter<M> {
         transition: &Transition<'_>,
         s: &mut Scratch,
     ) -> Result<bool> {
+        if !self.model.may_move(transition, &self.centres)? {
+            return Ok(false);
+        }
         let n = self.grid.cell_count();
         let d = self.grid.dim();
         s.moved.clear();

@@ -137,6 +137,9 @@ impl<M: TrackingModel> ParticleFilter<M> {
             layout.known,
             transition.known_after.len(),
         )?;
+        if !self.model.may_move(transition, &belief.particles)? {
+            return Ok(false);
+        }
         let d = belief.dim;
         let mut moved = belief.particles.clone();
         let mut any_moved = false;

@@ -50,6 +50,16 @@ const TINY_GAUSS: f64 = 1e-15;
 /// Running products are folded into a log beyond `[1/LIMIT, LIMIT]`.
 const PRODUCT_LIMIT: f64 = 1e150;
 
+/// The range of the occluder's corner over a grid's cells.
+pub(crate) struct OccluderExtremes<'a> {
+    /// `(min, max)` of `u = s + dx` (m).
+    pub u: (f64, f64),
+    /// `(min, max)` of `dy` (m).
+    pub dy: (f64, f64),
+    /// The orientations `dθ` (rad).
+    pub dtheta: &'a [f64],
+}
+
 /// The grid's bin centres per dimension and the distinct occluder
 /// positions `u = s + dx` with the `(s, dx)` bin pairs giving each.
 #[derive(Debug, Clone, PartialEq)]
@@ -66,6 +76,22 @@ pub(crate) struct GridLayout {
 }
 
 impl GridLayout {
+    /// The smallest and largest occluder corner coordinates `u = s + dx`
+    /// and `dy` over the cells, and the cells' orientations `dθ`.
+    pub fn occluder_extremes(&self) -> OccluderExtremes<'_> {
+        let span = |v: &[f64]| {
+            v.iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &x| {
+                    (lo.min(x), hi.max(x))
+                })
+        };
+        OccluderExtremes {
+            u: span(&self.u),
+            dy: span(&self.dy),
+            dtheta: &self.dtheta,
+        }
+    }
+
     /// The layout of a 4-D grid `(s, dx, dy, dθ)`.
     pub fn new(grid: &Grid) -> slag_core::Result<Self> {
         let s = grid.axis_centres(0)?;

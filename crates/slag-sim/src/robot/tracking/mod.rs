@@ -381,6 +381,28 @@ impl TrackingModel for BoxTracking {
         }
     }
 
+    /// On exactly the grid's cell centres: `false` when the paddle moves
+    /// away from, or stays in front of, every cell's occluder front face
+    /// (a bound over the grid's extreme corners per orientation, see
+    /// [`PushModel::may_push_any`]); otherwise, and for any other states,
+    /// `true`.
+    fn may_move(&self, transition: &Transition<'_>, states: &[f64]) -> Result<bool> {
+        let before = self.check_known(transition.known_before)?;
+        let after = self.check_known(transition.known_after)?;
+        if !self.is_grid(states) {
+            return Ok(true);
+        }
+        let extremes = self.layout.occluder_extremes();
+        Ok(self.push.may_push_any(
+            &self.geometry,
+            extremes.u,
+            extremes.dy,
+            extremes.dtheta,
+            &before,
+            &after,
+        ))
+    }
+
     /// `filter.process_noise` (`None` if all zero).
     fn process_noise_std(&self) -> Option<Vec<f64>> {
         self.process_noise.clone()
