@@ -16,7 +16,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use slag_sim::Contingency;
 use slag_sim::experiment::{ExperimentPlan, Progress, run_experiment, summarise};
 use slag_sim::report;
-use slag_sim::trial::{TrialConfig, TrialSummary, run_trial};
+use slag_sim::trial::{NoSink, TrialConfig, TrialSummary, run_trial_observed};
 
 /// Belief-space planning for the two-box SLAG scenario.
 #[derive(Parser, Debug)]
@@ -57,7 +57,9 @@ enum Command {
         #[arg(long)]
         json: Option<PathBuf>,
         /// Also write an MCAP log of the trial here, for Foxglove: true and
-        /// estimated boxes, paddle, scans, transforms, belief, plans.
+        /// estimated boxes, paddle, scans, transforms, belief, plans. It is
+        /// written as the trial runs: an interrupted trial leaves a log
+        /// that opens up to its last filter update.
         #[arg(long, value_name = "FILE.mcap")]
         log: Option<PathBuf>,
         /// Also draw the trial (true and hypothesis boxes, paddle path,
@@ -163,7 +165,14 @@ fn run(cli: Cli) -> Result<()> {
             figure,
         } => {
             let config = load(config.as_ref(), no_push)?;
-            let result = run_trial(&config, contingency, seed)?;
+            let mut live = log
+                .as_ref()
+                .map(|path| report::LiveLog::create(path, &config))
+                .transpose()?;
+            let result = match live.as_mut() {
+                Some(sink) => run_trial_observed(&config, contingency, seed, sink)?,
+                None => run_trial_observed(&config, contingency, seed, &mut NoSink)?,
+            };
             for p in &result.plans {
                 let h = &p.samples[0];
                 println!(
@@ -187,8 +196,8 @@ fn run(cli: Cli) -> Result<()> {
                 std::fs::write(&path, text)
                     .with_context(|| format!("cannot write {}", path.display()))?;
             }
-            if let Some(path) = log {
-                report::write_trial_mcap(&path, &config, &result)?;
+            if let (Some(path), Some(live)) = (log, live) {
+                live.finish(&result.summary)?;
                 println!("log: {}", path.display());
             }
             if let Some(path) = figure {

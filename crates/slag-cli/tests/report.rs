@@ -5,9 +5,11 @@
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-use std::process::Command;
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
 
 use serde_json::Value;
+use slag_sim::report::read_messages_lenient;
 
 fn slag(args: &[&str]) -> std::process::Output {
     Command::new(env!("CARGO_BIN_EXE_slag"))
@@ -168,6 +170,101 @@ fn a_logged_trial_reads_back_with_its_channels_and_counts() {
     assert_eq!(count("polygon", "true-box"), 2);
     assert_eq!(count("circle", "push"), pushes);
     assert!(count("line", "ray") > 0);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A child process killed (and reaped) when dropped, also when a test fails.
+struct Reaped(Child);
+impl Drop for Reaped {
+    fn drop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
+
+#[test]
+fn a_trial_killed_mid_run_leaves_a_log_of_its_first_messages() {
+    let dir = scratch("killed");
+    // 150 filter updates: about 3 s in a debug build.
+    let config = dir.join("mid.toml");
+    std::fs::write(&config, "[planner.controller]\nmax_updates = 150\n").unwrap();
+    let (cut, full) = (dir.join("cut.mcap"), dir.join("full.mcap"));
+    let args = |log: &Path| {
+        [
+            "trial",
+            "--contingency",
+            "hard",
+            "--seed",
+            "1",
+            "--config",
+            s(&config),
+            "--log",
+        ]
+        .into_iter()
+        .map(String::from)
+        .chain([s(log).to_string()])
+        .collect::<Vec<_>>()
+    };
+    let mut child = Reaped(
+        Command::new(env!("CARGO_BIN_EXE_slag"))
+            .args(args(&cut))
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .unwrap(),
+    );
+    // Wait for the first few updates (6 messages each) to be on disk.
+    let started = Instant::now();
+    let mut size = 0;
+    let seen = loop {
+        assert!(
+            child.0.try_wait().unwrap().is_none(),
+            "the trial ended before it could be killed"
+        );
+        assert!(
+            started.elapsed() < Duration::from_secs(60),
+            "no log written"
+        );
+        let now = std::fs::metadata(&cut).map_or(0, |m| m.len());
+        if now > size {
+            size = now;
+            let read = read_messages_lenient(&std::fs::read(&cut).unwrap());
+            if read.messages.len() >= 6 * 4 {
+                break read.messages.len();
+            }
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    };
+    child.0.kill().unwrap();
+    let status = child.0.wait().unwrap();
+    assert!(!status.success(), "killed, yet {status}");
+    drop(child);
+
+    let out = Command::new(env!("CARGO_BIN_EXE_slag"))
+        .args(args(&full))
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let whole = read_messages_lenient(&std::fs::read(&full).unwrap());
+    assert_eq!(whole.error, None);
+    let killed = read_messages_lenient(&std::fs::read(&cut).unwrap());
+    let n = killed.messages.len();
+    assert!(
+        n >= seen,
+        "{n} messages read back, {seen} seen before the kill"
+    );
+    assert!(
+        n < whole.messages.len(),
+        "the killed log is complete: {n} messages"
+    );
+    assert!(
+        killed.messages[..] == whole.messages[..n],
+        "not a prefix of the complete run's log"
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }
 

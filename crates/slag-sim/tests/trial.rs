@@ -5,8 +5,13 @@
 use std::sync::Mutex;
 
 use slag_sim::experiment::{ExperimentPlan, Progress, run_experiment};
-use slag_sim::trial::{TrialConfig, TrialSummary, WallTime, run_trial};
-use slag_sim::{Contingency, SimError};
+use slag_sim::report::{LiveLog, read_messages_lenient, write_trial_log};
+use slag_sim::robot::FrontLine;
+use slag_sim::trial::{
+    PlanRecord, TrialConfig, TrialSink, TrialSummary, UpdateRecord, WallTime, run_trial,
+    run_trial_observed,
+};
+use slag_sim::{Contingency, SimError, TrueScene};
 
 fn without_wall(mut s: TrialSummary) -> TrialSummary {
     s.wall = WallTime::default();
@@ -29,6 +34,91 @@ fn a_trial_is_a_pure_function_of_config_and_seed() {
             .all(|u| u.map_error_m.is_finite() && u.scan.len() == 60)
     );
     assert!(a.summary.final_error_m.is_finite());
+}
+
+/// Keeps what a trial streams, and passes it on to a live log.
+struct Streamed<'a> {
+    starts: Vec<(TrueScene, FrontLine)>,
+    updates: Vec<UpdateRecord>,
+    plans: Vec<PlanRecord>,
+    /// Updates streamed before each plan.
+    plan_after: Vec<usize>,
+    log: LiveLog<'a>,
+}
+
+impl TrialSink for Streamed<'_> {
+    fn on_start(&mut self, scene: &TrueScene, line: &FrontLine) {
+        assert!(self.updates.is_empty() && self.plans.is_empty());
+        self.starts.push((*scene, *line));
+        self.log.on_start(scene, line);
+    }
+    fn on_update(&mut self, record: &UpdateRecord) {
+        self.updates.push(record.clone());
+        self.log.on_update(record);
+    }
+    fn on_plan(&mut self, record: &PlanRecord) {
+        self.plans.push(record.clone());
+        self.plan_after.push(self.updates.len());
+        self.log.on_plan(record);
+    }
+}
+
+#[test]
+fn a_streamed_trial_is_its_result_and_its_live_log_the_logged_result() {
+    let config = TrialConfig::default();
+    let dir = std::env::temp_dir().join(format!("slag-stream-test-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("live.mcap");
+    let mut sink = Streamed {
+        starts: Vec::new(),
+        updates: Vec::new(),
+        plans: Vec::new(),
+        plan_after: Vec::new(),
+        log: LiveLog::create(&path, &config).unwrap(),
+    };
+    let result = run_trial_observed(&config, Contingency::Hard, 0, &mut sink).unwrap();
+    // The sink does not change the trial.
+    let plain = run_trial(&config, Contingency::Hard, 0).unwrap();
+    assert_eq!(result.trace, plain.trace);
+    assert_eq!(result.plans, plain.plans);
+    assert_eq!(result.scene, plain.scene);
+    assert_eq!(result.line, plain.line);
+    assert_eq!(
+        without_wall(result.summary.clone()),
+        without_wall(plain.summary)
+    );
+
+    // Streamed complete, in order: the start, then records equal to the
+    // result's, each plan when its execution ended (where the next began).
+    assert_eq!(sink.starts, vec![(result.scene, result.line)]);
+    assert_eq!(sink.updates, result.trace);
+    assert_eq!(sink.plans, result.plans);
+    assert!(result.plans.len() > 1, "want a re-plan");
+    let ends: Vec<usize> = result.plans[1..]
+        .iter()
+        .map(|p| p.after_update)
+        .chain([result.trace.len()])
+        .collect();
+    assert_eq!(sink.plan_after, ends);
+
+    // The live log holds the messages the post-hoc log of the result does.
+    let Streamed { log, .. } = sink;
+    log.finish(&result.summary).unwrap();
+    let live = read_messages_lenient(&std::fs::read(&path).unwrap());
+    let mut after = std::io::Cursor::new(Vec::new());
+    write_trial_log(&mut after, "after", &config, &result).unwrap();
+    let after = read_messages_lenient(after.get_ref());
+    assert_eq!(live.error, None);
+    assert_eq!(
+        live.messages.len(),
+        6 * result.trace.len() + result.plans.len()
+    );
+    assert!(
+        live.messages == after.messages,
+        "live and post-hoc logs differ"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[derive(Default)]

@@ -20,7 +20,9 @@
 //! was interrupted holds every message written before the interruption in
 //! complete chunks: Foxglove opens it (as an unindexed file) and mcap's
 //! readers return its messages up to the cut, then report the truncation
-//! (see `read_messages_lenient`). A finished log is indexed.
+//! (see `read_messages_lenient`). A finished log is indexed. Written live
+//! ([`super::LiveLog`]), a log killed with its trial holds every update up
+//! to the last one made, and every plan whose execution had ended.
 
 use std::collections::BTreeMap;
 use std::fs::File;
@@ -32,8 +34,10 @@ use serde_json::{Value, json};
 
 use super::foxglove::{self as fg, LineType, Primitives, Rgba};
 use super::view::TrialView;
+use crate::contingency::TrueScene;
 use crate::error::SimError;
 use crate::geometry::PaddleGeometry;
+use crate::robot::FrontLine;
 use crate::trial::{PlanRecord, TrialConfig, TrialResult, TrialSummary, UpdateRecord};
 
 /// Topic of the frame transforms.
@@ -80,6 +84,8 @@ pub struct TrialLog<'a, W: Write + Seek> {
     centres: Vec<Vec<f64>>,
     path: Vec<Point2<f64>>,
     pushes: Vec<Point2<f64>>,
+    /// The stamp of each update logged so far, by 0-based update.
+    update_times: Vec<f64>,
 }
 
 fn mcap_error(name: &str) -> impl Fn(mcap::McapError) -> SimError + use<> {
@@ -139,12 +145,16 @@ fn finite(v: f64) -> Value {
 }
 
 impl<'a, W: Write + Seek> TrialLog<'a, W> {
-    /// A log written to `w` (`name` names it in errors).
+    /// A log written to `w` (`name` names it in errors) of a trial running
+    /// with `config` in `scene`, its belief's coordinates placed by the
+    /// front face `line` (all known once the first scan is fitted, so the
+    /// log can be written as the trial runs).
     pub fn new(
         w: W,
         name: String,
         config: &'a TrialConfig,
-        result: &'a TrialResult,
+        scene: &TrueScene,
+        line: &FrontLine,
     ) -> Result<Self, SimError> {
         let err = mcap_error(&name);
         let options = mcap::WriteOptions::new()
@@ -206,12 +216,13 @@ impl<'a, W: Write + Seek> TrialLog<'a, W> {
         let mut log = Self {
             writer,
             channels,
-            view: TrialView::new(config, result),
+            view: TrialView::of_scene(config, scene, line),
             name,
             sequence: 0,
             centres,
             path: Vec::new(),
             pushes: Vec::new(),
+            update_times: Vec::new(),
         };
         let toml = config.to_toml_string()?;
         log.metadata("slag.config", [("toml".to_string(), toml)])?;
@@ -256,6 +267,7 @@ impl<'a, W: Write + Seek> TrialLog<'a, W> {
         } else {
             0.0
         };
+        self.update_times.push(t);
         let tip = TrialView::tip(update);
         self.path.push(tip);
         if update.pushing_occluder {
@@ -444,10 +456,14 @@ impl<'a, W: Write + Seek> TrialLog<'a, W> {
         fg::scene_update(t, entities)
     }
 
-    /// Logs plan `index` (1 message), stamped at the update after which it
-    /// was made.
-    pub fn log_plan(&mut self, index: usize, plan: &PlanRecord) -> Result<(), SimError> {
-        let t = self.view.plan_time_s(index);
+    /// Logs a plan (1 message), stamped at the update after which it was
+    /// made (which must have been logged; time 0 otherwise).
+    pub fn log_plan(&mut self, plan: &PlanRecord) -> Result<(), SimError> {
+        let t = self
+            .update_times
+            .get(plan.after_update.saturating_sub(1))
+            .copied()
+            .unwrap_or(0.0);
         let knots: Vec<Point2<f64>> = plan
             .nominal_tip_path
             .iter()
@@ -461,7 +477,7 @@ impl<'a, W: Write + Seek> TrialLog<'a, W> {
                 .collect(),
             ..Primitives::default()
         };
-        if let Some(h) = self.view.plan_hypothesis(index) {
+        if let Some(h) = TrialView::plan_hypothesis(plan) {
             primitives
                 .lines
                 .extend(self.box_outlines(&self.view.boxes_at(&h), 0.004, PLAN));
@@ -502,24 +518,34 @@ impl<'a, W: Write + Seek> TrialLog<'a, W> {
     }
 }
 
-/// Writes `result` (ran with `config`) to `w` as an MCAP log: every update,
-/// each plan after the update it followed.
+/// Writes `result` (ran with `config`) to `w` as an MCAP log, in the order
+/// a live log ([`super::LiveLog`]) writes it as the trial runs: every
+/// update, each plan after the last update it executed (when its record
+/// became final), that is before the next plan's first update.
 pub fn write_trial_log<W: Write + Seek>(
     w: W,
     name: &str,
     config: &TrialConfig,
     result: &TrialResult,
 ) -> Result<(), SimError> {
-    let mut log = TrialLog::new(w, name.to_string(), config, result)?;
-    let mut plans = result.plans.iter().enumerate().peekable();
+    let mut log = TrialLog::new(w, name.to_string(), config, &result.scene, &result.line)?;
+    // Plan k's execution ended where plan k + 1 was made.
+    let ends: Vec<usize> = result
+        .plans
+        .iter()
+        .skip(1)
+        .map(|p| p.after_update)
+        .chain(std::iter::once(result.trace.len()))
+        .collect();
+    let mut plans = result.plans.iter().zip(ends).peekable();
     for (i, update) in result.trace.iter().enumerate() {
         log.log_update(update)?;
-        while let Some((index, plan)) = plans.next_if(|(_, p)| p.after_update <= i + 1) {
-            log.log_plan(index, plan)?;
+        while let Some((plan, _)) = plans.next_if(|(_, end)| *end <= i + 1) {
+            log.log_plan(plan)?;
         }
     }
-    for (index, plan) in plans {
-        log.log_plan(index, plan)?;
+    for (plan, _) in plans {
+        log.log_plan(plan)?;
     }
     log.finish(&result.summary)
 }

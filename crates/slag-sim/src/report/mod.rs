@@ -1,9 +1,11 @@
 //! Looking at trials: MCAP logs for Foxglove, figures (SVG and PNG), and
-//! the commented default configuration. Everything here reads results;
-//! nothing runs a trial, so the CLI and the Python module share it.
+//! the commented default configuration. Everything here reads results (or
+//! a running trial's records); nothing runs a trial, so the CLI and the
+//! Python module share it.
 //!
 //! * [`mcap`]: a trial as an MCAP log ([`write_trial_mcap`]), stamped in
-//!   simulated time; [`foxglove`]: the JSON messages and schemas it uses.
+//!   simulated time; [`live`]: the same log written as the trial runs
+//!   ([`LiveLog`]); [`foxglove`]: the JSON messages and schemas it uses.
 //! * [`trial_figure`]: the paper's Figure 2 for one trial
 //!   ([`trial_figure_svg`]).
 //! * [`experiment_figure`]: the paper's Figure 3(c, d) for an experiment
@@ -30,6 +32,7 @@
 pub mod config_doc;
 pub mod experiment_figure;
 pub mod foxglove;
+pub mod live;
 pub mod mcap;
 pub mod png;
 pub mod svg;
@@ -38,6 +41,7 @@ pub mod view;
 
 pub use config_doc::{commented_toml, config_doc, config_keys};
 pub use experiment_figure::{experiment_figure_svg, write_experiment_figure};
+pub use live::LiveLog;
 pub use mcap::{
     LenientRead, LoggedMessage, TrialLog, read_messages_lenient, write_trial_log, write_trial_mcap,
 };

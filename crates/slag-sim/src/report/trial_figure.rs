@@ -38,8 +38,10 @@ pub fn trial_figure_svg(config: &TrialConfig, result: &TrialResult) -> String {
             occluder: result.scene.occluder,
         });
     let end_boxes = trace.last().map_or(start_boxes, |u| view.true_boxes(u));
-    let hypotheses: Vec<_> = (0..result.plans.len())
-        .filter_map(|i| view.plan_hypothesis(i))
+    let hypotheses: Vec<_> = result
+        .plans
+        .iter()
+        .filter_map(TrialView::plan_hypothesis)
         .map(|h| view.rectangles(&view.boxes_at(&h)))
         .collect();
     let path: Vec<Point2<f64>> = trace.iter().map(TrialView::tip).collect();

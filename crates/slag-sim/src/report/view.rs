@@ -1,13 +1,14 @@
-//! A trial's result seen in the world frame: the boxes (true, estimated,
+//! A trial's records seen in the world frame: the boxes (true, estimated,
 //! hypothesised), the paddle and the laser rays at each filter update. The
 //! log and the figure draw from it.
 
 use nalgebra::Point2;
 
+use crate::contingency::TrueScene;
 use crate::geometry::{BoxPose, BoxSize, PaddleGeometry, Rectangle};
 use crate::laser::Laser;
-use crate::robot::BeliefGeometry;
-use crate::trial::{TrialConfig, TrialResult, UpdateRecord};
+use crate::robot::{BeliefGeometry, FrontLine};
+use crate::trial::{PlanRecord, TrialConfig, TrialResult, UpdateRecord};
 
 /// The two boxes of one state of the world, as footprints.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -18,7 +19,9 @@ pub struct BoxPair {
     pub occluder: BoxPose,
 }
 
-/// A trial's result with what it takes to place it in the world.
+/// What it takes to place a trial's records in the world: known when the
+/// trial starts (the scene and the fitted front face), so a live log can
+/// use it before there is a result.
 ///
 /// The robot estimates the boxes' corners and the occluder's turn, not
 /// their widths or depths: estimated and hypothesised boxes are drawn with
@@ -28,8 +31,8 @@ pub struct BoxPair {
 pub struct TrialView<'a> {
     /// The configuration the trial ran with.
     pub config: &'a TrialConfig,
-    /// The result.
-    pub result: &'a TrialResult,
+    /// The scene drawn for the trial (initial poses and sizes).
+    pub scene: TrueScene,
     /// The belief's coordinates in the world.
     pub geometry: BeliefGeometry,
     /// The wrist laser.
@@ -40,11 +43,17 @@ pub struct TrialView<'a> {
 
 impl<'a> TrialView<'a> {
     /// A view of `result`, which ran with `config`.
-    pub fn new(config: &'a TrialConfig, result: &'a TrialResult) -> Self {
+    pub fn new(config: &'a TrialConfig, result: &TrialResult) -> Self {
+        Self::of_scene(config, &result.scene, &result.line)
+    }
+
+    /// A view of a trial running with `config` in `scene`, its belief's
+    /// coordinates placed by the front face `line`.
+    pub fn of_scene(config: &'a TrialConfig, scene: &TrueScene, line: &FrontLine) -> Self {
         Self {
             config,
-            result,
-            geometry: BeliefGeometry { line: result.line },
+            scene: *scene,
+            geometry: BeliefGeometry { line: *line },
             laser: Laser::new(&config.scenario.laser),
             paddle: config.scenario.geometry.paddle(),
         }
@@ -52,18 +61,18 @@ impl<'a> TrialView<'a> {
 
     /// The target's size.
     pub fn target_size(&self) -> BoxSize {
-        self.result.scene.target_size
+        self.scene.target_size
     }
 
     /// The occluder's size.
     pub fn occluder_size(&self) -> BoxSize {
-        self.result.scene.occluder_size
+        self.scene.occluder_size
     }
 
     /// The true boxes at `update` (the scene's initial poses where the
     /// record carries no truth).
     pub fn true_boxes(&self, update: &UpdateRecord) -> BoxPair {
-        let scene = &self.result.scene;
+        let scene = &self.scene;
         BoxPair {
             target: update.true_target.unwrap_or(scene.target),
             occluder: update.true_occluder.unwrap_or(scene.occluder),
@@ -111,20 +120,11 @@ impl<'a> TrialView<'a> {
             .collect()
     }
 
-    /// The hypothesis `(s, dx, dy, dθ)` of plan `index` (its first sample
-    /// after the known coordinates).
-    pub fn plan_hypothesis(&self, index: usize) -> Option<[f64; 4]> {
-        let sample = self.result.plans.get(index)?.samples.first()?;
+    /// The hypothesis `(s, dx, dy, dθ)` of `plan` (its first sample after
+    /// the known coordinates).
+    pub fn plan_hypothesis(plan: &PlanRecord) -> Option<[f64; 4]> {
+        let sample = plan.samples.first()?;
         let w = sample.get(sample.len().checked_sub(4)?..)?;
         Some([w[0], w[1], w[2], w[3]])
-    }
-
-    /// Simulated time of the record after which plan `index` was made (s).
-    pub fn plan_time_s(&self, index: usize) -> f64 {
-        self.result
-            .plans
-            .get(index)
-            .and_then(|p| self.result.trace.get(p.after_update.saturating_sub(1)))
-            .map_or(0.0, |u| if u.time_s.is_finite() { u.time_s } else { 0.0 })
     }
 }

@@ -5,17 +5,22 @@
 //! then runs slag-core's re-planning controller with the smooth planning
 //! models until the belief is confident the paddle tip is on the corner.
 //! The result is a pure function of the configuration and the seed (the
-//! wall times aside).
+//! wall times aside). [`run_trial_observed`] also streams each record to a
+//! [`TrialSink`] as it is made (a live log).
 
 mod config;
 mod record;
 mod result;
+mod sink;
+mod tap;
 mod world;
 
 pub use config::BoxPlannerConfig;
 pub use result::{PlanRecord, TrialResult, TrialSummary, UpdateRecord, WallTime};
+pub use sink::{NoSink, TrialSink};
 pub use world::{BoxWorld, StepTruth};
 
+use std::cell::RefCell;
 use std::time::Instant;
 
 use nalgebra::Point2;
@@ -31,6 +36,7 @@ use crate::error::SimError;
 use crate::robot::{BeliefGeometry, BoxSeeds, BoxTracking, PlanningModel, fit_front_line};
 use crate::world::PhysicsWorld;
 use record::{Recorder, TimedFilter};
+use tap::TappedWorld;
 
 /// A whole trial's configuration: the scenario and the planner.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
@@ -106,6 +112,20 @@ pub fn run_trial(
     contingency: Contingency,
     seed: u64,
 ) -> Result<TrialResult, SimError> {
+    run_trial_observed(config, contingency, seed, &mut NoSink)
+}
+
+/// [`run_trial`], streaming each update's and each plan's record to `sink`
+/// as the trial makes it (see [`TrialSink`] for the order). The records
+/// streamed are the result's `trace` and `plans`, complete and equal; the
+/// result does not depend on the sink (the time spent in it counts in
+/// `wall.total_s` only).
+pub fn run_trial_observed(
+    config: &TrialConfig,
+    contingency: Contingency,
+    seed: u64,
+    sink: &mut dyn TrialSink,
+) -> Result<TrialResult, SimError> {
     config.validate()?;
     let started = Instant::now();
     let stream = |s: u64| {
@@ -160,26 +180,31 @@ pub fn run_trial(
     if config.planner.seeds {
         controller = controller.with_seeds(&seeds);
     }
-    let mut recorder = Recorder::new(config.planner.controller.goal_radius);
+    let steps = RefCell::new(Vec::new());
+    let mut recorder = Recorder::new(
+        config.planner.controller.goal_radius,
+        geometry,
+        scene,
+        &steps,
+        sink,
+    );
+    recorder.start();
     recorder.record_initial(&belief, &model, known.as_slice(), &first)?;
     let mut planner_rng = stream(2);
     let summary = controller
-        .run(belief, &mut world, &mut recorder, &mut planner_rng)
+        .run(
+            belief,
+            &mut TappedWorld::new(&mut world, &steps),
+            &mut recorder,
+            &mut planner_rng,
+        )
         .map_err(SimError::from)?;
 
     let truth = world.physics().truth();
     let tip: Point2<f64> = truth.paddle_tip;
     let final_error_m = (tip - truth.target.corner).norm();
-    let mut trace = recorder.trace;
-    for (record, step) in trace.iter_mut().skip(1).zip(&world.truth) {
-        let map_corner = geometry.target_corner(&record.map);
-        record.map_error_m = (map_corner - step.target_corner).norm();
-    }
-    if let Some(first) = trace.first_mut() {
-        let map_corner = geometry.target_corner(&first.map);
-        first.map_error_m = (map_corner - scene.target.corner).norm();
-    }
-    record::attach_truth(&mut trace, &scene, &world.truth);
+    let sink_s = recorder.sink_time().as_secs_f64();
+    let (trace, plans) = (recorder.trace, recorder.plans);
     let total_s = started.elapsed().as_secs_f64();
     let filtering_s = filter.elapsed().as_secs_f64();
     let physics_s = world.physics_time.as_secs_f64();
@@ -187,7 +212,7 @@ pub fn run_trial(
     let pushes = world.pushes();
     Ok(TrialResult {
         trace,
-        plans: recorder.plans,
+        plans,
         summary: TrialSummary {
             contingency,
             seed,
@@ -200,7 +225,7 @@ pub fn run_trial(
             goal_probability: summary.goal_probability,
             wall: WallTime {
                 filtering_s,
-                planning_s: (total_s - filtering_s - physics_s).max(0.0),
+                planning_s: (total_s - filtering_s - physics_s - sink_s).max(0.0),
                 physics_s,
                 total_s,
             },

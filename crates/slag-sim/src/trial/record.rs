@@ -1,7 +1,7 @@
-//! The observer that records a trial's trace, and a filter wrapper that
-//! times the filter.
+//! The observer that records a trial's trace (and streams it), and a filter
+//! wrapper that times the filter.
 
-use std::cell::Cell;
+use std::cell::{Cell, RefCell};
 use std::time::{Duration, Instant};
 
 use nalgebra::DVector;
@@ -9,10 +9,11 @@ use slag_core::belief::{BayesFilter, Belief, HistogramBelief, Transition};
 use slag_core::planner::{Observer, Plan, PlanEnd, UpdateEvent, goal_probability};
 
 use super::result::{PlanRecord, UpdateRecord};
+use super::sink::TrialSink;
 use super::world::StepTruth;
 use crate::contingency::TrueScene;
 use crate::error::SimError;
-use crate::robot::PlanningModel;
+use crate::robot::{BeliefGeometry, PlanningModel};
 use slag_core::model::Dynamics;
 
 /// The belief's marginal over each of its dimensions (empty where the
@@ -23,22 +24,34 @@ fn marginals(belief: &HistogramBelief) -> Vec<Vec<f64>> {
         .collect()
 }
 
-/// Fills each record's truth from the world's log: the first record (the
-/// scan before any motion) from the scene, record `k ≥ 1` from control
-/// step `k`.
-pub(crate) fn attach_truth(trace: &mut [UpdateRecord], scene: &TrueScene, steps: &[StepTruth]) {
-    if let Some(first) = trace.first_mut() {
-        first.time_s = 0.0;
-        first.true_target = Some(scene.target);
-        first.true_occluder = Some(scene.occluder);
-        first.pushing_occluder = false;
+/// Completes a record from the truth it was scanned in: the first record
+/// (the scan before any motion) from the scene, later ones from the
+/// control step before their scan.
+fn complete(record: &mut UpdateRecord, geometry: &BeliefGeometry, truth: Truth<'_>) {
+    let map_corner = geometry.target_corner(&record.map);
+    match truth {
+        Truth::Scene(scene) => {
+            record.map_error_m = (map_corner - scene.target.corner).norm();
+            record.time_s = 0.0;
+            record.true_target = Some(scene.target);
+            record.true_occluder = Some(scene.occluder);
+            record.pushing_occluder = false;
+        }
+        Truth::Step(step) => {
+            record.map_error_m = (map_corner - step.target_corner).norm();
+            record.time_s = step.time_s;
+            record.true_target = Some(step.target);
+            record.true_occluder = Some(step.occluder);
+            record.pushing_occluder = step.touched_occluder;
+        }
     }
-    for (record, step) in trace.iter_mut().skip(1).zip(steps) {
-        record.time_s = step.time_s;
-        record.true_target = Some(step.target);
-        record.true_occluder = Some(step.occluder);
-        record.pushing_occluder = step.touched_occluder;
-    }
+}
+
+/// What a record is completed from.
+#[derive(Clone, Copy)]
+enum Truth<'a> {
+    Scene(&'a TrueScene),
+    Step(&'a StepTruth),
 }
 
 fn four(v: &DVector<f64>) -> [f64; 4] {
@@ -50,23 +63,53 @@ fn four(v: &DVector<f64>) -> [f64; 4] {
     ]
 }
 
-/// Records every update and plan (errors to the truth are filled in after
-/// the run, from the world's log).
-pub(crate) struct Recorder {
+/// Records every update and plan, each completed from the world's truth as
+/// it happens and streamed to a [`TrialSink`].
+pub(crate) struct Recorder<'a> {
     radius: f64,
+    geometry: BeliefGeometry,
+    scene: TrueScene,
+    /// The world's truth per control step, as far as it has run.
+    truth: &'a RefCell<Vec<StepTruth>>,
+    sink: &'a mut dyn TrialSink,
+    /// Time spent in the sink.
+    sink_time: Duration,
     pub trace: Vec<UpdateRecord>,
     pub plans: Vec<PlanRecord>,
     hypothesis: Option<[f64; 4]>,
 }
 
-impl Recorder {
-    pub fn new(radius: f64) -> Self {
+impl<'a> Recorder<'a> {
+    pub fn new(
+        radius: f64,
+        geometry: BeliefGeometry,
+        scene: TrueScene,
+        truth: &'a RefCell<Vec<StepTruth>>,
+        sink: &'a mut dyn TrialSink,
+    ) -> Self {
         Self {
             radius,
+            geometry,
+            scene,
+            truth,
+            sink,
+            sink_time: Duration::ZERO,
             trace: Vec::new(),
             plans: Vec::new(),
             hypothesis: None,
         }
+    }
+
+    /// Time spent in the sink so far.
+    pub fn sink_time(&self) -> Duration {
+        self.sink_time
+    }
+
+    /// Tells the sink the trial started.
+    pub fn start(&mut self) {
+        let started = Instant::now();
+        self.sink.on_start(&self.scene, &self.geometry.line);
+        self.sink_time += started.elapsed();
     }
 
     /// The first scan's update, before the controller runs.
@@ -78,7 +121,7 @@ impl Recorder {
         scan: &[f64],
     ) -> Result<(), SimError> {
         let theta = goal_probability(belief, model, model.layout(), known, self.radius)?;
-        self.trace.push(UpdateRecord {
+        self.push(UpdateRecord {
             update: 1,
             map_error_m: f64::NAN,
             goal_probability: theta,
@@ -94,9 +137,41 @@ impl Recorder {
         });
         Ok(())
     }
+
+    /// Completes record `trace.len()` (0-based) from its truth, streams it
+    /// and keeps it: record 0 from the scene, record `k ≥ 1` from control
+    /// step `k` (the world has always logged it by then: it logs a step
+    /// before returning the step's scan). A record without a logged step
+    /// keeps `NaN` and no truth.
+    ///
+    /// Known flaw, kept so results stay as they were: when a plan ends
+    /// mid-action (divergence after scan `j < action_repeat` of an action),
+    /// the world has run the action's remaining steps, whose scans the
+    /// controller drops, so from then on record `k` pairs with a step
+    /// earlier than the one it was scanned after.
+    fn push(&mut self, mut record: UpdateRecord) {
+        let k = self.trace.len();
+        match k.checked_sub(1) {
+            None => complete(&mut record, &self.geometry, Truth::Scene(&self.scene)),
+            Some(step) => {
+                if let Some(truth) = self
+                    .truth
+                    .try_borrow()
+                    .ok()
+                    .and_then(|t| t.get(step).cloned())
+                {
+                    complete(&mut record, &self.geometry, Truth::Step(&truth));
+                }
+            }
+        }
+        let started = Instant::now();
+        self.sink.on_update(&record);
+        self.sink_time += started.elapsed();
+        self.trace.push(record);
+    }
 }
 
-impl Observer<HistogramBelief> for Recorder {
+impl Observer<HistogramBelief> for Recorder<'_> {
     fn on_plan(&mut self, index: usize, plan: &Plan<HistogramBelief>) {
         let solve = plan.chosen_solve();
         self.hypothesis = Some(four(&plan.hypothesis));
@@ -123,7 +198,7 @@ impl Observer<HistogramBelief> for Recorder {
 
     fn on_update(&mut self, event: &UpdateEvent<'_, HistogramBelief>) {
         let known = &event.measurement.known;
-        self.trace.push(UpdateRecord {
+        self.push(UpdateRecord {
             update: event.update + 1,
             map_error_m: f64::NAN,
             goal_probability: event.goal_probability,
@@ -143,6 +218,9 @@ impl Observer<HistogramBelief> for Recorder {
         if let Some(p) = self.plans.get_mut(index) {
             p.end = Some(end);
             p.steps_executed = steps;
+            let started = Instant::now();
+            self.sink.on_plan(p);
+            self.sink_time += started.elapsed();
         }
     }
 }

@@ -79,11 +79,12 @@ pub struct PlanRecord {
 pub struct WallTime {
     /// Filter updates (measurement and process).
     pub filtering_s: f64,
-    /// Planning (SQP solves and everything else in the controller).
+    /// Planning (SQP solves and everything else in the controller; not
+    /// the time spent in a [`super::TrialSink`]).
     pub planning_s: f64,
     /// Physics steps and ray casting.
     pub physics_s: f64,
-    /// The whole trial.
+    /// The whole trial (a [`super::TrialSink`]'s time included).
     pub total_s: f64,
 }
 
