@@ -103,10 +103,168 @@ def test_trial_traces_are_numpy_arrays(short_trial):
     assert r.summary["contingency"] == "hard" and r.summary["seed"] == 1
 
 
+COORDINATES = ("s", "dx", "dy", "dtheta")
+
+
+def test_truth_traces_have_documented_shapes(short_trial):
+    r = short_trial
+    n = len(r)
+    for name, shape in [
+        ("time_s", (n,)),
+        ("true_target_corner", (n, 2)),
+        ("true_target_angle", (n,)),
+        ("true_occluder_corner", (n, 2)),
+        ("true_occluder_angle", (n,)),
+    ]:
+        a = getattr(r, name)
+        assert isinstance(a, np.ndarray) and a.dtype == np.float64, name
+        assert a.shape == shape, name
+        assert np.all(np.isfinite(a)), name
+    push = r.pushing_occluder
+    assert isinstance(push, np.ndarray) and push.dtype == np.bool_ and push.shape == (n,)
+    assert not push[0], "no push before the first scan"
+
+
+def test_time_advances_one_control_step_per_update(short_trial):
+    dt = slag.Config({"planner": {"controller": {"max_updates": 30}}}).to_dict()["scenario"]["control"]["dt_s"]
+    t = short_trial.time_s
+    assert t[0] == 0.0
+    np.testing.assert_allclose(np.diff(t), dt, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(t, dt * np.arange(len(t)), rtol=0, atol=1e-9)
+
+
+def test_time_step_follows_the_config():
+    config = slag.Config({"scenario": {"control": {"dt_s": 0.05}}, "planner": {"controller": {"max_updates": 4}}})
+    r = slag.run_trial(config, 0, contingency="easy")
+    assert len(r) >= 2
+    np.testing.assert_allclose(np.diff(r.time_s), 0.05, rtol=0, atol=1e-9)
+
+
+def test_marginals_are_distributions_over_the_grid(short_trial):
+    r = short_trial
+    n = len(r)
+    grid = r.config.to_dict()["scenario"]["filter"]["grid"]
+    marginals = r.marginals
+    centres = r.marginal_centres()
+    assert set(marginals) == set(COORDINATES) == set(centres)
+    for name, key in zip(COORDINATES, ("s_m", "dx_m", "dy_m", "dtheta_rad")):
+        axis = grid[key]
+        p = marginals[name]
+        assert isinstance(p, np.ndarray) and p.dtype == np.float64
+        assert p.shape == (n, axis["bins"]), name
+        assert np.all(p >= 0), name
+        np.testing.assert_allclose(p.sum(axis=1), 1.0, rtol=0, atol=1e-9, err_msg=name)
+        # Bin centres recomputed from the grid's bounds and bin count.
+        width = (axis["max"] - axis["min"]) / axis["bins"]
+        expected = axis["min"] + width * (np.arange(axis["bins"]) + 0.5)
+        assert centres[name].shape == (axis["bins"],)
+        np.testing.assert_allclose(centres[name], expected, rtol=0, atol=1e-12, err_msg=name)
+
+
+def test_marginal_centres_need_a_known_config(short_trial):
+    bare = slag.TrialResult.from_json(short_trial.to_json())
+    assert bare.config is None
+    with pytest.raises(slag.ConfigError, match="config"):
+        bare.marginal_centres()
+    given = bare.marginal_centres(slag.Config({"planner": {"controller": {"max_updates": 30}}}))
+    for name in COORDINATES:
+        np.testing.assert_array_equal(given[name], short_trial.marginal_centres()[name])
+    coarse = {"scenario": {"filter": {"grid": {"s_m": {"min": -0.12, "max": 0.12, "bins": 10}}}}}
+    with pytest.raises(slag.DimensionError, match="bins"):
+        bare.marginal_centres(coarse)
+
+
+def test_marginal_mode_is_consistent_with_the_map(short_trial):
+    # The MAP of the 4-D histogram is a cell centre: each of its coordinates
+    # is one of its axis's bin centres.
+    r = short_trial
+    centres = r.marginal_centres()
+    for d, name in enumerate(COORDINATES):
+        dist = np.abs(r.map_estimate[:, d, None] - centres[name][None, :]).min(axis=1)
+        assert np.all(dist < 1e-9), name
+
+
+def test_scene_and_line_are_dicts(short_trial):
+    scene, line = short_trial.scene, short_trial.line
+    assert scene["contingency"] == "hard"
+    for box, anchor in (("target", "front_left"), ("occluder", "front_right")):
+        assert scene[box]["anchor"] == anchor
+        assert isinstance(scene[box]["corner"], np.ndarray) and scene[box]["corner"].shape == (2,)
+        assert isinstance(scene[box]["angle_rad"], float)
+    for size in ("target_size", "occluder_size"):
+        assert scene[size]["width_m"] > 0 and scene[size]["depth_m"] > 0
+    assert isinstance(line["origin"], np.ndarray) and line["origin"].shape == (2,)
+    assert isinstance(line["angle_rad"], float)
+    # The same numbers as the JSON form.
+    raw = json.loads(short_trial.to_json())
+    np.testing.assert_array_equal(scene["target"]["corner"], raw["scene"]["target"]["corner"])
+    np.testing.assert_array_equal(line["origin"], raw["line"]["origin"])
+    assert line["angle_rad"] == raw["line"]["angle_rad"]
+
+
+def test_first_update_truth_is_the_scene(short_trial):
+    r = short_trial
+    scene = r.scene
+    np.testing.assert_array_equal(r.true_target_corner[0], scene["target"]["corner"])
+    assert r.true_target_angle[0] == scene["target"]["angle_rad"]
+    np.testing.assert_array_equal(r.true_occluder_corner[0], scene["occluder"]["corner"])
+    assert r.true_occluder_angle[0] == scene["occluder"]["angle_rad"]
+
+
+def test_map_error_is_the_map_corners_distance_to_the_true_corner(short_trial):
+    # BeliefGeometry::target_corner: the target's front-left corner is at
+    # `s` along the fitted front line, origin + s (cos a, sin a).
+    r = short_trial
+    line = r.line
+    a = line["angle_rad"]
+    s = r.map_estimate[:, 0]
+    map_corner = line["origin"][None, :] + s[:, None] * np.array([np.cos(a), np.sin(a)])[None, :]
+    expected = np.linalg.norm(map_corner - r.true_target_corner, axis=1)
+    np.testing.assert_allclose(r.map_error_m, expected, rtol=0, atol=1e-12)
+
+
+@pytest.fixture(scope="module")
+def pushing_trial():
+    # Hard case, seed 0: the paddle reaches the occluder after about 80
+    # updates (a couple of seconds in the dev build).
+    config = slag.Config({"planner": {"controller": {"max_updates": 100}}})
+    return slag.run_trial(config, 0, contingency="hard")
+
+
+def rising_edges(flags):
+    return int(np.sum(np.diff(np.concatenate([[0], flags.astype(int)])) == 1))
+
+
+def test_pushes_are_the_rising_edges_of_pushing_occluder(short_trial, pushing_trial):
+    # summary["pushes"] counts episodes of paddle-occluder contact.
+    for r in (short_trial, pushing_trial):
+        assert rising_edges(r.pushing_occluder) == r.summary["pushes"]
+
+
+def test_the_occluder_moves_when_pushed(pushing_trial):
+    r = pushing_trial
+    push = r.pushing_occluder
+    if not push.any():
+        pytest.skip("this trial no longer reaches the occluder within its updates")
+    first = int(np.flatnonzero(push)[0])
+    assert first >= 1
+    occluder = r.true_occluder_corner
+    # Untouched, the occluder stays where the scene put it...
+    np.testing.assert_allclose(occluder[:first], occluder[0][None, :].repeat(first, axis=0), rtol=0, atol=1e-9)
+    # ...and pushing moves it (the target's true pose is tracked too).
+    assert np.linalg.norm(occluder[-1] - occluder[0]) > 1e-4
+    assert np.all(np.isfinite(r.true_target_corner))
+
+
 def test_trial_result_pickles(short_trial):
     again = pickle.loads(pickle.dumps(short_trial))
     assert again == short_trial
     np.testing.assert_array_equal(again.map_error_m, short_trial.map_error_m)
+    assert again.config == short_trial.config
+    for name in COORDINATES:
+        np.testing.assert_array_equal(again.marginals[name], short_trial.marginals[name])
+        np.testing.assert_array_equal(again.marginal_centres()[name], short_trial.marginal_centres()[name])
+    np.testing.assert_array_equal(again.pushing_occluder, short_trial.pushing_occluder)
 
 
 def test_trial_is_a_function_of_config_and_seed(short_trial):

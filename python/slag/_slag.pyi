@@ -33,12 +33,18 @@ class Config:
     def to_dict(self) -> dict[str, Any]: ...
     def patched(self, patch: dict[str, Any]) -> Config: ...
 
+Coordinate = Literal["s", "dx", "dy", "dtheta"]
+
 class TrialResult:
-    """One box trial: per-update traces as numpy arrays, plans, summary."""
+    """One box trial: per-update traces as numpy arrays (``N`` = ``len(result)``
+    filter updates), plans, summary, true scene and fitted front line."""
 
     @classmethod
-    def from_json(cls, text: str) -> TrialResult: ...
+    def from_json(cls, text: str, config: Config | None = None) -> TrialResult: ...
     def to_json(self) -> str: ...
+    @property
+    def config(self) -> Config | None:
+        """The configuration the trial ran with (``None`` if unknown)."""
     @property
     def update(self) -> FloatArray: ...
     @property
@@ -53,6 +59,38 @@ class TrialResult:
     def tip(self) -> FloatArray: ...
     @property
     def scans(self) -> FloatArray: ...
+    @property
+    def time_s(self) -> FloatArray:
+        """Simulated time of each scan (s), ``(N,)``: 0, then ``control.dt_s`` per update."""
+    @property
+    def true_target_corner(self) -> FloatArray:
+        """The target's true front-left corner (world, m), ``(N, 2)``; NaN if unrecorded."""
+    @property
+    def true_target_angle(self) -> FloatArray:
+        """The target's true angle (rad), ``(N,)``; NaN if unrecorded."""
+    @property
+    def true_occluder_corner(self) -> FloatArray:
+        """The occluder's true front-right corner (world, m), ``(N, 2)``; NaN if unrecorded."""
+    @property
+    def true_occluder_angle(self) -> FloatArray:
+        """The occluder's true angle (rad), ``(N,)``; NaN if unrecorded."""
+    @property
+    def pushing_occluder(self) -> NDArray[np.bool_]:
+        """The paddle pushed the occluder in the step before each scan, ``(N,)`` bool."""
+    @property
+    def marginals(self) -> dict[Coordinate, FloatArray]:
+        """The belief's marginals per update: coordinate -> ``(N, bins)`` probabilities."""
+    def marginal_centres(
+        self, config: Config | dict[str, Any] | None = None
+    ) -> dict[Coordinate, FloatArray]:
+        """The marginals' bin centres: coordinate -> ``(bins,)`` (of ``config``, default the trial's)."""
+    @property
+    def scene(self) -> dict[str, Any]:
+        """The true scene: ``target``/``occluder`` (``anchor``, ``corner`` ``(2,)``,
+        ``angle_rad``), ``target_size``/``occluder_size``, ``physics``, ``contingency``."""
+    @property
+    def line(self) -> dict[str, Any]:
+        """The fitted front line: ``origin`` ``(2,)`` (world, m), ``angle_rad``."""
     @property
     def plans(self) -> list[dict[str, Any]]: ...
     @property

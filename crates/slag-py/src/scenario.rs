@@ -4,18 +4,26 @@ use std::path::PathBuf;
 use std::str::FromStr;
 use std::sync::Mutex;
 
+use numpy::PyArray1;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyType};
 use slag_sim::Contingency;
 use slag_sim::experiment::{
     ExperimentPlan, Progress, run_experiment as sim_run_experiment, summarise,
 };
+use slag_sim::geometry::BoxPose;
 use slag_sim::trial::{
     TrialConfig, TrialResult as SimTrialResult, TrialSummary, run_trial as sim_run_trial,
 };
 
 use crate::convert::{rows_array, to_python, to_toml, vector};
-use crate::errors::{ConfigError, Failure, PyResultOf, SlagError, guarded, without_gil};
+use crate::errors::{
+    ConfigError, DimensionError, Failure, PyResultOf, SlagError, guarded, without_gil,
+};
+
+/// The belief's coordinates, in state order: the keys of
+/// `TrialResult.marginals` and `TrialResult.marginal_centres`.
+const COORDINATES: [&str; 4] = ["s", "dx", "dy", "dtheta"];
 
 /// A whole box-trial configuration (the scenario and the planner),
 /// validated on construction.
@@ -149,11 +157,57 @@ fn contingency_arg(name: &str) -> PyResultOf<Contingency> {
 }
 
 /// Everything one box trial reports: per-update traces as numpy arrays,
-/// the plans, and the summary. Picklable (through its JSON form, which is
-/// also what `slag trial --json` writes).
+/// the plans, the summary, the true scene and the fitted front line.
+/// Picklable (through its JSON form, which is also what `slag trial
+/// --json` writes, and the configuration when it is known).
 #[pyclass(module = "slag._slag", frozen)]
 pub struct TrialResult {
     inner: SimTrialResult,
+    /// The configuration the trial ran with, when known (`run_trial`, or
+    /// given to `from_json`).
+    config: Option<TrialConfig>,
+}
+
+impl TrialResult {
+    /// A `(N,)` array of `f(record)` per update.
+    fn per_update<'py>(
+        &self,
+        py: Python<'py>,
+        f: impl Fn(&slag_sim::trial::UpdateRecord) -> f64,
+    ) -> Bound<'py, PyAny> {
+        vector(py, self.inner.trace.iter().map(f).collect()).into_any()
+    }
+
+    /// The corners `(N, 2)` and angles `(N,)` of a box's true pose per
+    /// update (NaN where a record carries no truth).
+    fn poses<'py>(
+        &self,
+        py: Python<'py>,
+        pose: impl Fn(&slag_sim::trial::UpdateRecord) -> Option<BoxPose>,
+        what: &str,
+    ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>)> {
+        let poses: Vec<Option<BoxPose>> = self.inner.trace.iter().map(pose).collect();
+        let corners: Vec<[f64; 2]> = poses
+            .iter()
+            .map(|p| p.map_or([f64::NAN; 2], |p| [p.corner.x, p.corner.y]))
+            .collect();
+        let angles: Vec<f64> = poses
+            .iter()
+            .map(|p| p.map_or(f64::NAN, |p| p.angle_rad))
+            .collect();
+        Ok((
+            rows_array(py, &corners, 2, what)?,
+            vector(py, angles).into_any(),
+        ))
+    }
+}
+
+/// What `TrialResult.__reduce__` returns: `from_json` and its arguments.
+type Reduced<'py> = (Bound<'py, PyAny>, (String, Option<Config>));
+
+/// Replaces `dict[key]` (a JSON `[x, y]` list) by a `(2,)` numpy array.
+fn point_item(py: Python<'_>, dict: &Bound<'_, PyDict>, key: &str, xy: [f64; 2]) -> PyResult<()> {
+    dict.set_item(key, vector(py, xy.to_vec()))
 }
 
 #[pymethods]
@@ -163,11 +217,31 @@ impl TrialResult {
     ///
     /// Raises:
     ///     ConfigError: the text is not a trial result.
+    ///
+    /// Args:
+    ///     text: the JSON.
+    ///     config: the `Config` the trial ran with (`None`: unknown), used
+    ///         by `marginal_centres`.
     #[classmethod]
-    fn from_json(_cls: &Bound<'_, PyType>, text: &str) -> PyResult<Self> {
+    #[pyo3(signature = (text, config = None))]
+    fn from_json(
+        _cls: &Bound<'_, PyType>,
+        text: &str,
+        config: Option<PyRef<'_, Config>>,
+    ) -> PyResult<Self> {
         serde_json::from_str(text)
-            .map(|inner| Self { inner })
+            .map(|inner| Self {
+                inner,
+                config: config.map(|c| c.inner.clone()),
+            })
             .map_err(|e| ConfigError::new_err(format!("not a trial result: {e}")))
+    }
+
+    /// The `Config` the trial ran with (`None` when unknown: a result read
+    /// by `from_json` without one).
+    #[getter]
+    fn config(&self) -> Option<Config> {
+        self.config.clone().map(|inner| Config { inner })
     }
 
     /// The whole result as JSON (the CLI's `--json` format).
@@ -229,6 +303,169 @@ impl TrialResult {
         rows_array(py, &rows, 2, "tip")
     }
 
+    /// Simulated time of each update's scan (s), `(N,)`: 0 for the first
+    /// scan, then one control step (`scenario.control.dt_s`) per update.
+    #[getter]
+    fn time_s<'py>(&self, py: Python<'py>) -> Bound<'py, PyAny> {
+        self.per_update(py, |u| u.time_s)
+    }
+
+    /// The target's true front-left corner per update (world frame, m),
+    /// `(N, 2)`; NaN where a record carries no truth.
+    #[getter]
+    fn true_target_corner<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        Ok(self.poses(py, |u| u.true_target, "true_target_corner")?.0)
+    }
+
+    /// The target's true angle per update (rad, from the world `x` axis),
+    /// `(N,)`; NaN where a record carries no truth.
+    #[getter]
+    fn true_target_angle<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        Ok(self.poses(py, |u| u.true_target, "true_target_angle")?.1)
+    }
+
+    /// The occluder's true front-right corner per update (world frame, m),
+    /// `(N, 2)`; NaN where a record carries no truth.
+    #[getter]
+    fn true_occluder_corner<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        Ok(self
+            .poses(py, |u| u.true_occluder, "true_occluder_corner")?
+            .0)
+    }
+
+    /// The occluder's true angle per update (rad, from the world `x` axis),
+    /// `(N,)`; NaN where a record carries no truth.
+    #[getter]
+    fn true_occluder_angle<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        Ok(self
+            .poses(py, |u| u.true_occluder, "true_occluder_angle")?
+            .1)
+    }
+
+    /// Whether the paddle pushed on the occluder during the control step
+    /// before each update's scan (never for the first scan), `(N,)` bool.
+    #[getter]
+    fn pushing_occluder<'py>(&self, py: Python<'py>) -> Bound<'py, PyAny> {
+        let v: Vec<bool> = self
+            .inner
+            .trace
+            .iter()
+            .map(|u| u.pushing_occluder)
+            .collect();
+        PyArray1::from_vec(py, v).into_any()
+    }
+
+    /// The belief's marginal over each uncertain coordinate after each
+    /// update: a dict `"s"`, `"dx"`, `"dy"`, `"dtheta"` -> `(N, bins)` array
+    /// of bin probabilities, bins in the order of `marginal_centres()`
+    /// (`(N, 0)` for a result recorded without marginals).
+    ///
+    /// Raises:
+    ///     DimensionError: a coordinate's marginals differ in length between updates.
+    #[getter]
+    fn marginals<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let dict = PyDict::new(py);
+        for (d, name) in COORDINATES.iter().enumerate() {
+            let rows: Vec<&[f64]> = self
+                .inner
+                .trace
+                .iter()
+                .map(|u| u.marginals.get(d).map_or(&[][..], Vec::as_slice))
+                .collect();
+            dict.set_item(
+                *name,
+                rows_array(py, &rows, 0, &format!("marginals[{name:?}]"))?,
+            )?;
+        }
+        Ok(dict)
+    }
+
+    /// The bin centres of the marginals: a dict `"s"`, `"dx"`, `"dy"`,
+    /// `"dtheta"` -> `(bins,)` array (m, m, m, rad), from the histogram
+    /// grid (`scenario.filter.grid`) of `config`.
+    ///
+    /// Args:
+    ///     config: a `Config` or dict patch; `None`: the configuration the
+    ///         trial ran with (`TrialResult.config`).
+    ///
+    /// Raises:
+    ///     ConfigError: `config` is `None` and the result does not know its
+    ///         configuration, or a bad `config`.
+    ///     DimensionError: the grid's bin counts differ from the recorded marginals'.
+    #[pyo3(signature = (config = None))]
+    fn marginal_centres<'py>(
+        &self,
+        py: Python<'py>,
+        config: Option<&Bound<'py, PyAny>>,
+    ) -> PyResultOf<Bound<'py, PyDict>> {
+        let config = match config.filter(|c| !c.is_none()) {
+            Some(c) => config_arg(Some(c))?,
+            None => self.config.clone().ok_or_else(|| {
+                Failure::Py(ConfigError::new_err(
+                    "this result does not know the configuration it ran with \
+                     (read from JSON without one): pass config=",
+                ))
+            })?,
+        };
+        let grid = config.scenario.filter.grid.to_grid()?;
+        let dict = PyDict::new(py);
+        for (d, name) in COORDINATES.iter().enumerate() {
+            let centres = grid.axis_centres(d)?;
+            let recorded = self.inner.trace.first().and_then(|u| u.marginals.get(d));
+            if let Some(p) = recorded
+                && p.len() != centres.len()
+            {
+                return Err(DimensionError::new_err(format!(
+                    "marginal_centres[{name:?}]: the grid has {} bins, the recorded marginals {}",
+                    centres.len(),
+                    p.len()
+                ))
+                .into());
+            }
+            dict.set_item(*name, vector(py, centres))?;
+        }
+        Ok(dict)
+    }
+
+    /// The scene drawn for the trial, as a dict: `contingency`, `target`
+    /// and `occluder` (each `anchor`, `corner` `(2,)` array in the world
+    /// frame (m), `angle_rad`), `target_size` and `occluder_size`
+    /// (`width_m`, `depth_m`), `physics`. The boxes' initial poses.
+    #[getter]
+    fn scene<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let scene = &self.inner.scene;
+        let d = to_python(py, scene)?;
+        let dict = d.cast::<PyDict>()?;
+        for (key, pose) in [("target", &scene.target), ("occluder", &scene.occluder)] {
+            if let Some(item) = dict.get_item(key)? {
+                point_item(
+                    py,
+                    item.cast::<PyDict>()?,
+                    "corner",
+                    [pose.corner.x, pose.corner.y],
+                )?;
+            }
+        }
+        Ok(d)
+    }
+
+    /// The target's front-face line fitted on the first scan, as a dict:
+    /// `origin` `(2,)` array (world frame, m) and `angle_rad`. The belief's
+    /// `s` places the target's front-left corner at
+    /// `origin + s * (cos(angle_rad), sin(angle_rad))`.
+    #[getter]
+    fn line<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let line = &self.inner.line;
+        let d = to_python(py, line)?;
+        point_item(
+            py,
+            d.cast::<PyDict>()?,
+            "origin",
+            [line.origin.x, line.origin.y],
+        )?;
+        Ok(d)
+    }
+
     /// The laser scan's ranges per update (m), `(N, rays)`.
     #[getter]
     fn scans<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
@@ -281,9 +518,12 @@ impl TrialResult {
         )
     }
 
-    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, (String,))> {
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<Reduced<'py>> {
         let text = slf.get().to_json()?;
-        Ok((slf.get_type().getattr("from_json")?, (text,)))
+        Ok((
+            slf.get_type().getattr("from_json")?,
+            (text, slf.get().config()),
+        ))
     }
 }
 
@@ -311,7 +551,10 @@ pub fn run_trial(
     let config = config_arg(config)?;
     let contingency = contingency_arg(contingency)?;
     let inner = without_gil(py, || Ok(sim_run_trial(&config, contingency, seed)?))?;
-    Ok(TrialResult { inner })
+    Ok(TrialResult {
+        inner,
+        config: Some(config),
+    })
 }
 
 /// Reports finished trials to a Python callable; its first exception is
