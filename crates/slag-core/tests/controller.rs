@@ -295,3 +295,98 @@ fn q_that_is_not_positive_definite_is_rejected_up_front() {
         .unwrap();
     assert!(matches!(err, Error::NotPositiveDefinite { .. }), "{err}");
 }
+
+/// A world that carries out each action in three sub-steps, with a
+/// measurement after each (like a robot scanning several times per planned
+/// step), and publishes where its sensor really is.
+struct SubStepWorld {
+    inner: step_edge::StepEdgeWorld<rand_chacha::ChaCha8Rng>,
+    at: std::rc::Rc<std::cell::Cell<f64>>,
+}
+impl World for SubStepWorld {
+    fn known_state(&self) -> DVector<f64> {
+        self.inner.known_state()
+    }
+    fn execute(&mut self, u: &DVector<f64>) -> Result<Vec<Measurement>> {
+        let mut out = Vec::new();
+        for _ in 0..3 {
+            out.extend(self.inner.execute(&(u / 3.0))?);
+        }
+        self.at.set(self.inner.sensor());
+        Ok(out)
+    }
+}
+
+/// Checks each plan starts where the world's sensor is.
+struct StartChecker {
+    at: std::rc::Rc<std::cell::Cell<f64>>,
+    ends: Vec<PlanEnd>,
+    updates: usize,
+}
+impl Observer<HistogramBelief> for StartChecker {
+    fn on_plan(&mut self, index: usize, plan: &Plan<HistogramBelief>) {
+        let q = plan.samples[0][0];
+        assert!(
+            (q - self.at.get()).abs() < 1e-12,
+            "plan {index} starts at q = {q}, the sensor is at {}",
+            self.at.get()
+        );
+    }
+    fn on_update(&mut self, _event: &UpdateEvent<'_, HistogramBelief>) {
+        self.updates += 1;
+    }
+    fn on_plan_end(&mut self, _index: usize, end: PlanEnd, _steps: usize) {
+        self.ends.push(end);
+    }
+}
+
+/// A plan abandoned in the middle of an action's measurements still
+/// filters the rest of them (the world has moved through them), so the next
+/// plan starts where the robot is and no measurement is lost.
+#[test]
+fn a_diverged_plan_keeps_the_rest_of_its_actions_measurements() {
+    use rand::SeedableRng;
+    let settings = ControllerSettings {
+        divergence: DivergenceTest::HypothesisRatio { threshold: 0.8 },
+        ..trial_settings()
+    };
+    let filter = step_edge::histogram_filter().unwrap();
+    let controller = Controller::new(&StepEdge, &StepEdge, &StepEdge, &filter, settings).unwrap();
+    let mut diverged = 0;
+    for seed in 0..6 {
+        let at = std::rc::Rc::new(std::cell::Cell::new(step_edge::START));
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        let edge = StepEdge::sample_edge(&mut rng);
+        let inner = step_edge::StepEdgeWorld::new(step_edge::START, edge, rng.clone()).unwrap();
+        let mut world = SubStepWorld {
+            inner,
+            at: at.clone(),
+        };
+        let mut checker = StartChecker {
+            at,
+            ends: Vec::new(),
+            updates: 0,
+        };
+        let summary = controller
+            .run(
+                step_edge::histogram_prior().unwrap(),
+                &mut world,
+                &mut checker,
+                &mut rng,
+            )
+            .unwrap();
+        diverged += checker
+            .ends
+            .iter()
+            .filter(|e| **e == PlanEnd::Diverged)
+            .count();
+        if summary.termination != slag_core::planner::Termination::UpdateLimit {
+            assert_eq!(
+                checker.updates % 3,
+                0,
+                "seed {seed}: a measurement was dropped"
+            );
+        }
+    }
+    assert!(diverged > 0, "no plan diverged: the test checks nothing");
+}

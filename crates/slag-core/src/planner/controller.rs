@@ -191,9 +191,13 @@ where
                         end = PlanEnd::UpdateLimit;
                         break 'plan;
                     }
+                    // Once diverged, the action's remaining measurements are
+                    // still filtered: the world has already moved through
+                    // them, and the next plan must start from where it is.
                     let informed =
                         confusion.get(t + 1).copied().unwrap_or(1.0) < 1.0 - s.min_information;
-                    if informed
+                    if end != PlanEnd::Diverged
+                        && informed
                         && self.diverged(
                             &belief,
                             &plan.hypothesis,
@@ -202,8 +206,10 @@ where
                         )?
                     {
                         end = PlanEnd::Diverged;
-                        break 'plan;
                     }
+                }
+                if end == PlanEnd::Diverged {
+                    break 'plan;
                 }
             }
             observer.on_plan_end(index, end, executed);

@@ -143,12 +143,10 @@ impl<'a> Recorder<'a> {
     /// step `k` (the world has always logged it by then: it logs a step
     /// before returning the step's scan). A record without a logged step
     /// keeps `NaN` and no truth.
-    ///
-    /// Known flaw, kept so results stay as they were: when a plan ends
-    /// mid-action (divergence after scan `j < action_repeat` of an action),
-    /// the world has run the action's remaining steps, whose scans the
-    /// controller drops, so from then on record `k` pairs with a step
-    /// earlier than the one it was scanned after.
+    /// The controller filters every scan of an action, even after the plan
+    /// has diverged within it, so record `k` is always the scan taken after
+    /// step `k` (at the update limit the run ends mid-action: the action's
+    /// remaining steps have no record).
     fn push(&mut self, mut record: UpdateRecord) {
         let k = self.trace.len();
         match k.checked_sub(1) {
