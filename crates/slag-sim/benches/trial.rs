@@ -38,11 +38,7 @@ fn bench(c: &mut Criterion) {
         config.planner.action_repeat,
         config.planner.model.clone(),
     );
-    let seeds = BoxSeeds {
-        model: &model,
-        push_depth_m: 0.03,
-        sweep_half_width_m: 0.06,
-    };
+    let seeds = BoxSeeds::new(&model);
     let controller = &config.planner.controller;
     let planner = Planner::new(&model, &model, &model, &filter, controller.planner.clone())
         .expect("planner")

@@ -11,13 +11,25 @@ use slag_core::planner::PlanSeeds;
 pub struct BoxSeeds<'a> {
     /// The planning model (geometry, step, speed).
     pub model: &'a PlanningModel,
-    /// How far the push template drives the occluder back (m). Default use: 0.03.
+    /// How far the push template drives the occluder back (m);
+    /// [`BoxSeeds::new`]: 0.03.
     pub push_depth_m: f64,
     /// Half-width of the sweeps across the corner region (m).
     pub sweep_half_width_m: f64,
 }
 
-impl BoxSeeds<'_> {
+impl<'a> BoxSeeds<'a> {
+    /// The templates of the box planner: push 3 cm back, sweep ±6 cm
+    /// (choices: a push deeper than the laser's σ opens a visible step; a
+    /// sweep half a nominal width wide crosses the corner region).
+    pub fn new(model: &'a PlanningModel) -> Self {
+        Self {
+            model,
+            push_depth_m: 0.03,
+            sweep_half_width_m: 0.06,
+        }
+    }
+
     /// Actions that follow `waypoints` from `start` at full speed, one
     /// planning step at a time, truncated or padded with zero motion to
     /// `steps` actions.

@@ -164,11 +164,7 @@ pub fn run_trial_observed(
         config.planner.action_repeat,
         config.planner.model.clone(),
     );
-    let seeds = BoxSeeds {
-        model: &model,
-        push_depth_m: 0.03,
-        sweep_half_width_m: 0.06,
-    };
+    let seeds = BoxSeeds::new(&model);
     let mut controller = Controller::new(
         &model,
         &model,
