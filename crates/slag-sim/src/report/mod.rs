@@ -12,7 +12,7 @@
 //!   directory ([`write_experiment_figure`]).
 //! * [`svg`], [`png`]: the SVG writer and its rasterisation (resvg, with an
 //!   embedded font).
-//! * [`config_doc`]: [`commented_toml`], the configuration with a comment
+//! * [`config_doc`](mod@config_doc): [`commented_toml`], the configuration with a comment
 //!   on every key.
 //! * [`view`]: a trial's result placed in the world frame.
 //!

@@ -384,7 +384,7 @@ impl TrackingModel for BoxTracking {
     /// On exactly the grid's cell centres: `false` when the paddle moves
     /// away from, or stays in front of, every cell's occluder front face
     /// (a bound over the grid's extreme corners per orientation, see
-    /// [`PushModel::may_push_any`]); otherwise, and for any other states,
+    /// `PushModel::may_push_any`); otherwise, and for any other states,
     /// `true`.
     fn may_move(&self, transition: &Transition<'_>, states: &[f64]) -> Result<bool> {
         let before = self.check_known(transition.known_before)?;
