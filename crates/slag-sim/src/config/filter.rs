@@ -136,9 +136,8 @@ pub struct BeamConfig {
     /// Default `true` ("bins are coarser than the noise", SCENARIO.md).
     /// Measured on the paper's experiment (seeds 0–11): `false` leaves easy
     /// at 12/12 and raises hard from 2/12 to 7/12 (6/12 without push
-    /// plans), because the inflation is applied per ray although a cell's
-    /// offset is common to all of them (see `likelihood_exponent`); the
-    /// default follows the scenario until the cell is integrated jointly.
+    /// plans); the default follows the scenario until a better account of
+    /// the cell is found (averaging over 8 narrower sub-cells did not help).
     pub bin_width_spread: bool,
     /// Exponent `γ ∈ (0, 1]` on the scan's likelihood (tempering). The
     /// cell-spread inflation treats a cell's offset from the truth as

@@ -218,7 +218,7 @@ const DOCS: &[(&str, &str)] = &[
     ),
     (
         "scenario.filter.beam.bin_width_spread",
-        "Whether the likelihood of a cell accounts for the cell's width: the hit variance is inflated by the spread of the expected range across the cell and the hit probability of a face edge is averaged over it. Default `true` (\"bins are coarser than the noise\", SCENARIO.md). Measured (seeds 0–11): `false` leaves easy at 12/12 and raises hard from 2/12 to 7/12, because the inflation is applied per ray although a cell's offset is common to all of them; the default follows the scenario until the cell is integrated jointly.",
+        "Whether the likelihood of a cell accounts for the cell's width: the hit variance is inflated by the spread of the expected range across the cell and the hit probability of a face edge is averaged over it. Default `true` (\"bins are coarser than the noise\", SCENARIO.md). Measured (seeds 0–11): `false` leaves easy at 12/12 and raises hard from 2/12 to 7/12; the default follows the scenario until a better account of the cell is found.",
     ),
     (
         "scenario.filter.beam.likelihood_exponent",
