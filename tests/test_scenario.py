@@ -225,10 +225,10 @@ def test_map_error_is_the_map_corners_distance_to_the_true_corner(short_trial):
 
 @pytest.fixture(scope="module")
 def pushing_trial():
-    # Hard case, seed 0: the paddle reaches the occluder after about 80
-    # updates (a couple of seconds in the dev build).
+    # Hard case, seed 9: the paddle reaches the occluder at update 65 and
+    # pushes it for 17 updates (a couple of seconds in the dev build).
     config = slag.Config({"planner": {"controller": {"max_updates": 100}}})
-    return slag.run_trial(config, 0, contingency="hard")
+    return slag.run_trial(config, 9, contingency="hard")
 
 
 def rising_edges(flags):
@@ -244,8 +244,9 @@ def test_pushes_are_the_rising_edges_of_pushing_occluder(short_trial, pushing_tr
 def test_the_occluder_moves_when_pushed(pushing_trial):
     r = pushing_trial
     push = r.pushing_occluder
-    if not push.any():
-        pytest.skip("this trial no longer reaches the occluder within its updates")
+    # (If a change of the planner makes this trial stop pushing, pick
+    # another seed: the test must see a push.)
+    assert push.any(), "the fixture's trial no longer pushes the occluder"
     first = int(np.flatnonzero(push)[0])
     assert first >= 1
     occluder = r.true_occluder_corner
