@@ -236,19 +236,9 @@ impl Observation for PyModel {
     fn jacobian_derivatives(&self, x: &DVector<f64>) -> Result<Vec<DMatrix<f64>>> {
         let Some(f) = &self.observation_jacobian_derivatives else {
             // The trait's default: central differences of the Jacobian.
-            let step_scale = f64::EPSILON.powf(0.25);
-            let mut xp = x.clone();
-            let mut out = Vec::with_capacity(x.len());
-            for j in 0..x.len() {
-                let h = step_scale * x[j].abs().max(1.0);
-                xp[j] = x[j] + h;
-                let jp = Observation::jacobian(self, &xp)?;
-                xp[j] = x[j] - h;
-                let jm = Observation::jacobian(self, &xp)?;
-                xp[j] = x[j];
-                out.push((jp - jm) / (2.0 * h));
-            }
-            return Ok(out);
+            return slag_core::model::finite_difference_jacobian_derivatives(x, |xp| {
+                Observation::jacobian(self, xp)
+            });
         };
         let (p, n) = (self.observation_dim, self.layout.dim());
         call(f, &[x.as_slice()], "observation", |r| {

@@ -200,8 +200,8 @@ fn cell_of(grid: &Grid, w: &[f64; 4]) -> Vec<usize> {
 /// noisy scans from the start pose, the MAP cell is within one cell of the
 /// truth's in `s`, `dx` and `dy` and within two in `dθ` (the occluder's
 /// orientation is weakly observed from the start pose: on seed 1's
-/// noiseless scan the log-likelihood changes by under 1.5 nats across the
-/// three bins above the truth's), and most of the posterior mass in the
+/// noiseless scan the log-likelihood rises by only 1.4 nats over the two
+/// bins above the truth's), and most of the posterior mass in the
 /// target's position `s` (the quantity the reach needs) is within two cells
 /// of it.
 #[test]

@@ -2,7 +2,7 @@
 
 use nalgebra::{DMatrix, DVector};
 
-use crate::error::{Result, check_finite};
+use crate::error::{Error, Result, check_finite};
 
 /// The Jacobian of `f` at `x` by central differences, with a step of
 /// `∛ε · max(1, |xⱼ|)` per component (optimal for central differences in
@@ -34,4 +34,34 @@ pub fn finite_difference_jacobian(
     let jac = DMatrix::from_fn(rows, x.len(), |r, c| columns[c][r]);
     check_finite(what, jac.as_slice())?;
     Ok(jac)
+}
+
+/// The derivatives `∂J/∂x_j` (`j = 0..n`) of a matrix function `jacobian`
+/// (e.g. an observation Jacobian `H(x)`) by central differences, with a step
+/// of `ε^¼ · max(1, |x_j|)`, which suits a `J` that is itself a finite
+/// difference. Errors if `jacobian` changes shape between evaluations.
+pub fn finite_difference_jacobian_derivatives(
+    x: &DVector<f64>,
+    mut jacobian: impl FnMut(&DVector<f64>) -> Result<DMatrix<f64>>,
+) -> Result<Vec<DMatrix<f64>>> {
+    let step_scale = f64::EPSILON.powf(0.25);
+    let mut xp = x.clone();
+    let mut out = Vec::with_capacity(x.len());
+    for j in 0..x.len() {
+        let h = step_scale * x[j].abs().max(1.0);
+        xp[j] = x[j] + h;
+        let jp = jacobian(&xp)?;
+        xp[j] = x[j] - h;
+        let jm = jacobian(&xp)?;
+        xp[j] = x[j];
+        if jp.shape() != jm.shape() {
+            return Err(Error::dimension(
+                "observation Jacobian H(x) (entries)",
+                jp.len(),
+                jm.len(),
+            ));
+        }
+        out.push((jp - jm) / (2.0 * h));
+    }
+    Ok(out)
 }

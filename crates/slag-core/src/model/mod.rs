@@ -14,7 +14,7 @@ mod observation;
 
 pub use dynamics::{ActionBounds, Dynamics};
 pub(crate) use dynamics::{checked_jacobians, checked_step};
-pub use finite_difference::finite_difference_jacobian;
+pub use finite_difference::{finite_difference_jacobian, finite_difference_jacobian_derivatives};
 pub use goal::Goal;
 pub use layout::StateLayout;
 pub use observation::{Observation, validate_covariance};

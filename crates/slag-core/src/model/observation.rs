@@ -3,7 +3,7 @@
 use nalgebra::{DMatrix, DVector};
 
 use crate::error::{Error, Result, check_finite, check_len};
-use crate::model::finite_difference_jacobian;
+use crate::model::{finite_difference_jacobian, finite_difference_jacobian_derivatives};
 
 /// An observation model `z = h(x) + v` with Gaussian noise `v ~ N(0, Q)`,
 /// over the whole state (known part first).
@@ -48,26 +48,7 @@ pub trait Observation {
     /// [`Observation::jacobian`] with a step of `ε^¼ · max(1, |x_j|)`, which
     /// suits a Jacobian that is itself a finite difference.
     fn jacobian_derivatives(&self, x: &DVector<f64>) -> Result<Vec<DMatrix<f64>>> {
-        let step_scale = f64::EPSILON.powf(0.25);
-        let mut xp = x.clone();
-        let mut out = Vec::with_capacity(x.len());
-        for j in 0..x.len() {
-            let h = step_scale * x[j].abs().max(1.0);
-            xp[j] = x[j] + h;
-            let jp = self.jacobian(&xp)?;
-            xp[j] = x[j] - h;
-            let jm = self.jacobian(&xp)?;
-            xp[j] = x[j];
-            if jp.shape() != jm.shape() {
-                return Err(Error::dimension(
-                    "observation Jacobian H(x) (entries)",
-                    jp.len(),
-                    jm.len(),
-                ));
-            }
-            out.push((jp - jm) / (2.0 * h));
-        }
-        Ok(out)
+        finite_difference_jacobian_derivatives(x, |xp| self.jacobian(xp))
     }
 
     /// The noise covariance `Q` (`p × p`, symmetric positive definite).
