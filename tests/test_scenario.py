@@ -225,10 +225,10 @@ def test_map_error_is_the_map_corners_distance_to_the_true_corner(short_trial):
 
 @pytest.fixture(scope="module")
 def pushing_trial():
-    # Hard case, seed 9: the paddle reaches the occluder at update 65 and
-    # pushes it for 17 updates (a couple of seconds in the dev build).
+    # Hard case, seed 5: the paddle reaches the occluder at update 55 and
+    # pushes it for 24 updates (a couple of seconds in the dev build).
     config = slag.Config({"planner": {"controller": {"max_updates": 100}}})
-    return slag.run_trial(config, 9, contingency="hard")
+    return slag.run_trial(config, 5, contingency="hard")
 
 
 def rising_edges(flags):

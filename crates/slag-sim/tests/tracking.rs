@@ -12,6 +12,7 @@ use rand_chacha::ChaCha8Rng;
 use slag_core::belief::{
     Belief, Grid, HistogramBelief, HistogramFilter, TrackingModel, Transition,
 };
+use slag_sim::config::OccluderOffset;
 use slag_sim::robot::{BeliefGeometry, BoxTracking, FrontLine};
 use slag_sim::{
     BoxPose, Contingency, PhysicsWorld, ScenarioConfig, SimError, TrueScene, sample_scene,
@@ -161,6 +162,9 @@ fn fast_grid_path_matches_the_state_by_state_path() -> Result<(), SimError> {
             let z = world.scan(&mut rng).ranges;
             let n = grid.cell_count();
             let (mut fast, mut slow) = (vec![0.0; n], vec![0.0; n]);
+            // (The grid's batch remembers the scans' offset evidence; the
+            // state-by-state path is that of one scan.)
+            filter.model().forget_offsets();
             filter
                 .model()
                 .log_likelihood_batch(&tip, &states, &z, &mut fast)?;
@@ -325,6 +329,101 @@ fn may_move_never_hides_a_push() -> Result<(), SimError> {
     assert!(
         pushes > 20 && skipped > 20,
         "{pushes} pushes, {skipped} skipped"
+    );
+    Ok(())
+}
+
+/// Where the occluder's front face is flush with the target's (the hard
+/// case's pressed boxes), a scan cannot tell where one box ends and the
+/// other begins: moving both corners together along the face (the unknown
+/// widths absorb the move) must leave the likelihood flat. Charging the cell's
+/// `dy` spread to every occluder ray made it slope ≈ 0.8 nats per cm
+/// toward giving the rays to the target (measured; here with the shared
+/// offset turned off, as a check that the scene exposes the bias). One
+/// state's likelihood is the per-scan one whatever `occluder_offset` says
+/// (only the grid's batch remembers scans).
+#[test]
+fn a_flush_occluder_leaves_the_target_corner_unobserved() -> Result<(), SimError> {
+    let nominal = ScenarioConfig::default()
+        .filter
+        .nominal_size(&ScenarioConfig::default());
+    let target = BoxPose::target(Point2::new(0.02, 0.36), 0.05);
+    let e1 = Vector2::new(0.05f64.cos(), 0.05f64.sin());
+    let occluder = BoxPose::occluder(target.corner - 0.002 * e1, 0.05);
+    let scene = common::scene(target, nominal, occluder, nominal);
+    let world = common::world(&scene)?;
+    let tip = tip_of(&world);
+    let z = world.noiseless_scan().ranges;
+    let spread_of = |offset: OccluderOffset| -> Result<f64, SimError> {
+        let mut config = ScenarioConfig::default();
+        config.filter.beam.occluder_offset = offset;
+        let model = BoxTracking::new(&config, true_line(&config, &scene))?;
+        let truth = truth_of(model.geometry(), &scene);
+        let mut lls = Vec::new();
+        for k in -6..=6 {
+            let ds = 0.005 * k as f64;
+            let w = [truth[0] + ds, truth[1], truth[2], truth[3]];
+            lls.push(model.log_likelihood(&tip, &w, &z)?);
+        }
+        println!("{offset:?}: {lls:.2?}");
+        let (lo, hi) = lls
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
+                (a.min(v), b.max(v))
+            });
+        Ok(hi - lo)
+    };
+    let per_ray = spread_of(OccluderOffset::PerRay)?;
+    let shared = spread_of(OccluderOffset::PerScan)?;
+    assert!(per_ray > 3.0, "the scene does not show the bias: {per_ray}");
+    assert!(shared < 0.5, "the likelihood varies by {shared} nats");
+    Ok(())
+}
+
+/// The same flush scene through the histogram filter: thirty noisy scans
+/// from the start pose cannot say where the target's corner is along the
+/// face, so the belief over `s` must stay spread over the positions the
+/// unknown widths allow. Each scan's evidence against the occluder's
+/// in-cell offset, counted afresh on every scan (`per_ray`, `per_scan`),
+/// made it collapse onto one wrong bin (measured: see the printout).
+#[test]
+fn a_flush_occluder_keeps_the_belief_over_the_corner_spread() -> Result<(), SimError> {
+    let default = ScenarioConfig::default();
+    let nominal = default.filter.nominal_size(&default);
+    let target = BoxPose::target(Point2::new(0.02, 0.36), 0.05);
+    let e1 = Vector2::new(0.05f64.cos(), 0.05f64.sin());
+    let occluder = BoxPose::occluder(target.corner - 0.002 * e1, 0.05);
+    let scene = common::scene(target, nominal, occluder, nominal);
+    let world = common::world(&scene)?;
+    let tip = tip_of(&world);
+    let marginal = |offset: OccluderOffset| -> Result<Vec<f64>, SimError> {
+        let mut config = ScenarioConfig::default();
+        config.filter.beam.occluder_offset = offset;
+        let grid = Arc::new(config.filter.grid.to_grid()?);
+        let model = BoxTracking::new(&config, true_line(&config, &scene))?;
+        let filter = HistogramFilter::new(model, grid.clone())?;
+        let mut belief = HistogramBelief::uniform(grid);
+        let mut rng = ChaCha8Rng::seed_from_u64(7);
+        for _ in 0..30 {
+            let z = world.scan(&mut rng).ranges;
+            filter.correct(&mut belief, &tip, &z)?;
+        }
+        let s = belief.marginal(0)?;
+        println!("{offset:?}: P(s) = {s:.2?}");
+        Ok(s)
+    };
+    let largest = |p: &[f64]| p.iter().copied().fold(0.0, f64::max);
+    // The scene exposes the bias: counted per ray, one bin takes it all.
+    let per_ray = marginal(OccluderOffset::PerRay)?;
+    assert!(largest(&per_ray) > 0.9, "{per_ray:?}");
+    marginal(OccluderOffset::PerScan)?;
+    // Remembered across scans: spread over several bins (measured 0.46 at
+    // most; the spread is uneven, alternating with the `dx` lattice).
+    let across = marginal(OccluderOffset::AcrossScans)?;
+    let supported = across.iter().filter(|p| **p > 0.02).count();
+    assert!(
+        largest(&across) < 0.6 && supported >= 4,
+        "{across:?}: {supported} bins above 2 %"
     );
     Ok(())
 }

@@ -134,10 +134,11 @@ pub struct BeamConfig {
     /// hit variance is inflated by the spread of the expected range across
     /// the cell and the hit probability of a face edge is averaged over it.
     /// Default `true` ("bins are coarser than the noise", SCENARIO.md).
-    /// Measured on the paper's experiment (seeds 0–11): `false` leaves easy
-    /// at 12/12 and raises hard from 2/12 to 7/12 (6/12 without push
-    /// plans); the default follows the scenario until a better account of
-    /// the cell is found (averaging over 8 narrower sub-cells did not help).
+    /// Measured on the paper's experiment (seeds 0–11) with the per-ray
+    /// account of the occluder's offset (`occluder_offset = "per_ray"`) and
+    /// one initial scan: `false` left easy at 12/12 and raised hard from
+    /// 2/12 to 7/12; the shared-offset account (`occluder_offset`) is the
+    /// fix that keeps the cell accounting.
     pub bin_width_spread: bool,
     /// Exponent `γ ∈ (0, 1]` on the scan's likelihood (tempering). The
     /// cell-spread inflation treats a cell's offset from the truth as
@@ -157,6 +158,33 @@ pub struct BeamConfig {
     /// box). Default `true` (measured on the paper's experiment, seeds
     /// 0–11: successes easy 11 → 12 of 12, hard 6 → 8 of 12).
     pub profile_box_widths: bool,
+    /// How, with `bin_width_spread`, a cell's occluder offset within its
+    /// `dy` and `dθ` bins is accounted for (see [`OccluderOffset`]).
+    /// Default `across_scans` (choice; see the README's measurements).
+    pub occluder_offset: OccluderOffset,
+}
+
+/// How a grid cell's occluder offset within its `dy` and `dθ` bins enters
+/// the likelihood (see `robot::tracking`'s `offset` module).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum OccluderOffset {
+    /// Every occluder front-face ray's expected range is spread over the
+    /// cell on its own, as if the offset were a new unknown per ray: each
+    /// ray the occluder explains then pays the spread's lower density,
+    /// while the target's face (the fitted line) pays nothing, which biases
+    /// the belief toward giving rays to the target where the faces are
+    /// flush.
+    PerRay,
+    /// The offset is one unknown shared by the scan's rays, marginalised
+    /// once per scan: its Occam factor is still paid on every scan, more
+    /// by the cells whose occluder explains more rays.
+    PerScan,
+    /// The offset is one unknown shared by every ray of every scan since
+    /// the last push: each cell keeps its offset's (Gaussian) posterior,
+    /// and a scan's factor is the predictive one given it (a
+    /// Rao–Blackwellised histogram filter); reset when the paddle pushes.
+    AcrossScans,
 }
 
 impl Default for BeamConfig {
@@ -169,6 +197,7 @@ impl Default for BeamConfig {
             bin_width_spread: true,
             likelihood_exponent: 1.0,
             profile_box_widths: true,
+            occluder_offset: OccluderOffset::AcrossScans,
         }
     }
 }
@@ -231,6 +260,14 @@ pub struct RansacConfig {
     pub angle_margin_rad: f64,
     /// Seed of the RANSAC draws (the fit is deterministic). Default `0`.
     pub seed: u64,
+    /// Scans taken from the start pose and averaged for the fit (the robot
+    /// stands still for them; only the first is a filter update), `≥ 1`.
+    /// The target's face is fixed to the fitted line for the whole trial,
+    /// so the fit's error (from one scan, ≈ 0.75° and 1.5 mm) is charged on
+    /// every later ray the target explains; averaging `N` scans divides it
+    /// by `√N`. Default `10` (choice, measured: with one scan, the paper's
+    /// setting, easy 11/12 and hard 6/12; see the README).
+    pub initial_scans: usize,
 }
 
 impl Default for RansacConfig {
@@ -241,6 +278,7 @@ impl Default for RansacConfig {
             min_inliers: 8,
             max_gap_rays: 2,
             max_lines: 4,
+            initial_scans: 10,
             angle_margin_rad: 0.2,
             seed: 0,
         }
@@ -357,6 +395,7 @@ impl FilterConfig {
             ));
         }
         check_count("filter.ransac.max_lines", ransac.max_lines)?;
+        check_count("filter.ransac.initial_scans", ransac.initial_scans)?;
         check_non_negative("filter.ransac.angle_margin_rad", ransac.angle_margin_rad)
     }
 }

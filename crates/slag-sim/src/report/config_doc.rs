@@ -218,7 +218,7 @@ const DOCS: &[(&str, &str)] = &[
     ),
     (
         "scenario.filter.beam.bin_width_spread",
-        "Whether the likelihood of a cell accounts for the cell's width: the hit variance is inflated by the spread of the expected range across the cell and the hit probability of a face edge is averaged over it. Default `true` (\"bins are coarser than the noise\", SCENARIO.md). Measured (seeds 0–11): `false` leaves easy at 12/12 and raises hard from 2/12 to 7/12; the default follows the scenario until a better account of the cell is found.",
+        "Whether the likelihood of a cell accounts for the cell's width: the hit variance is inflated by the spread of the expected range across the cell and the hit probability of a face edge is averaged over it. Default `true` (\"bins are coarser than the noise\", SCENARIO.md). Measured (seeds 0–11) with `occluder_offset = \"per_ray\"` and one initial scan: `false` left easy at 12/12 and raised hard from 2/12 to 7/12; `occluder_offset` is the fix that keeps the cell accounting.",
     ),
     (
         "scenario.filter.beam.likelihood_exponent",
@@ -227,6 +227,10 @@ const DOCS: &[(&str, &str)] = &[
     (
         "scenario.filter.beam.profile_box_widths",
         "Whether each ray takes the boxes' unknown widths at their most favourable for its own reading (a profile likelihood: a return lets a front face reach as far as `geometry.box_width_m.max`, a no return ends it at `min`) instead of averaging them over their uniform prior. Averaged, every ray and scan multiplies in its own `P(width ≥ c)` although each width is one shared unknown, which favours the narrowest boxes the scans allow. Depths stay averaged. Default `true` (measured).",
+    ),
+    (
+        "scenario.filter.beam.occluder_offset",
+        "How, with `bin_width_spread`, a cell's occluder offset within its `dy` and `dθ` bins enters the likelihood: `per_ray` (each occluder ray's range spread over the cell on its own: every ray the occluder explains pays the wider spread, which biases the belief toward the target where the faces are flush), `per_scan` (one shared unknown per scan, marginalised in closed form: its Occam factor is paid every scan) or `across_scans` (one unknown for every scan since the last push: each cell keeps its offset's posterior, a Rao–Blackwellised filter). Default `across_scans` (choice, measured).",
     ),
     (
         "scenario.filter.process_noise.s_m",
@@ -271,6 +275,10 @@ const DOCS: &[(&str, &str)] = &[
     (
         "scenario.filter.ransac.seed",
         "Seed of the RANSAC draws (the fit is deterministic). Default `0`.",
+    ),
+    (
+        "scenario.filter.ransac.initial_scans",
+        "Scans taken from the start pose and averaged for the fit (the robot stands still for them; only the first is a filter update), `≥ 1`. The target's face is fixed to the fitted line for the whole trial, so the fit's error is charged on every later ray; averaging `N` scans divides it by `√N`. Default `10` (choice, measured; the paper fitted one scan).",
     ),
     (
         "planner.controller",

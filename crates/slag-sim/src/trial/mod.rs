@@ -138,12 +138,26 @@ pub fn run_trial_observed(
     let physics = PhysicsWorld::new(scenario, &scene)?;
     let mut world = BoxWorld::new(physics, stream(1), config.planner.action_repeat);
 
-    // Initial perception: RANSAC on the first scan fixes the frame.
+    // Initial perception: RANSAC on the first scans fixes the frame.
     let first = world.scan();
     let laser_origin = world.physics().laser_origin();
     let scan = crate::laser::Scan {
         ranges: first.clone(),
         angles: world.physics().laser().angles().to_vec(),
+    };
+    // Averaged over `filter.ransac.initial_scans` scans from the start pose
+    // (the first is also the filter's first update).
+    let scan = if scenario.filter.ransac.initial_scans > 1 {
+        let mut scans = vec![scan];
+        for _ in 1..scenario.filter.ransac.initial_scans {
+            scans.push(crate::laser::Scan {
+                ranges: world.scan(),
+                angles: scans[0].angles.clone(),
+            });
+        }
+        crate::robot::average_scans(&scans, scenario)?
+    } else {
+        scan
     };
     let line = fit_front_line(&scan, &laser_origin, scenario)?;
     let geometry = BeliefGeometry { line };

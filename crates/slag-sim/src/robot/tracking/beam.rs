@@ -268,6 +268,18 @@ pub(crate) fn pair_ratio(a: &BoxComponents, b: &BoxComponents) -> f64 {
         + b1.q * b1.beta * (1.0 - before_b(b1))
 }
 
+/// The occluder's front-face term `π β` within [`pair_ratio`]`(a, b)`
+/// (`b` the occluder): what its hit contributes to `ρ`.
+#[inline]
+pub(crate) fn second_front_term(a: &BoxComponents, b: &BoxComponents) -> f64 {
+    let b0 = &b[0];
+    if b0.q == 0.0 {
+        return 0.0;
+    }
+    let before: f64 = a.iter().filter(|k| k.mu <= b0.mu).map(|k| k.q).sum();
+    b0.q * b0.beta * (1.0 - before)
+}
+
 /// The first-hit probabilities `π` of the four faces (as in
 /// [`pair_ratio`]), for diagnostics.
 pub(crate) fn first_hit_probabilities(a: &BoxComponents, b: &BoxComponents) -> [f64; 4] {

@@ -123,6 +123,10 @@ pub(crate) struct FaceFrame {
     pub spread: CellSpread,
     /// The face's unknown length.
     pub extent: Extent,
+    /// Whether the cell's `dy` and `dθ` offsets are marginalised once per
+    /// scan (see `offset`) instead of spreading this face's range per ray:
+    /// then only the `e₁` spread widens the range (the coverage keeps all).
+    pub common_offset: bool,
 }
 
 impl FaceFrame {
@@ -149,18 +153,18 @@ impl FaceFrame {
         // |∂μ/∂φ| = |c|/(d·n) with the RMS lever arm c² = ℓ̄²/3.
         let lever = 0.5 * (self.extent.certain + self.extent.max);
         let lever2 = lever * lever / 3.0;
+        let range_var = if self.common_offset {
+            g1 * g1 * sp.along
+        } else {
+            g1 * g1 * sp.along + g2 * g2 * sp.normal + inv * inv * lever2 * sp.rotation
+        };
         FaceRay {
             visible: true,
             inv,
             dt,
+            dmu_dy: g2,
             // The uniform with the spread's variance: half-width √(3 Var).
-            spread: Spread::new(
-                (3.0 * (g1 * g1 * sp.along
-                    + g2 * g2 * sp.normal
-                    + inv * inv * lever2 * sp.rotation))
-                    .sqrt(),
-                hit_var.sqrt(),
-            ),
+            spread: Spread::new((3.0 * range_var).sqrt(), hit_var.sqrt()),
             c_var: c1 * c1 * sp.along + c2 * c2 * sp.normal,
             extent: self.extent,
         }
@@ -176,6 +180,9 @@ pub(crate) struct FaceRay {
     pub inv: f64,
     /// `d·t`.
     pub dt: f64,
+    /// `∂μ/∂dy = (e₂·n)/(d·n)`: how the range moves with the anchor's
+    /// offset along the target's `e₂`.
+    pub dmu_dy: f64,
     /// The range's spread over a cell (a uniform of the spread's variance).
     pub spread: Spread,
     /// `Var c` (m²): the crossing coordinate's cell spread.
@@ -190,6 +197,7 @@ impl FaceRay {
         visible: false,
         inv: 0.0,
         dt: 0.0,
+        dmu_dy: 0.0,
         spread: Spread {
             half_width: 0.0,
             norm: 0.0,
@@ -215,6 +223,15 @@ impl FaceRay {
             mu,
             beta: reading.beta(mu, &self.spread),
         }
+    }
+
+    /// `∂μ/∂dθ` at range `mu` for the anchor coordinate `j` (see
+    /// [`FaceFrame::anchor`]) of a face whose `t` turns toward `−n` as `dθ`
+    /// grows (the occluder's front face, `t = −f₁`, `n = f₂`): the crossing
+    /// point `c = μ (d·t) − j` moves by `−c dθ` along `n`.
+    #[inline]
+    pub fn dmu_dtheta(&self, mu: f64, j: f64) -> f64 {
+        -(mu * self.dt - j) * self.inv
     }
 
     /// The range `μ`, its spread's half-width `Δ` and the coverage `q` for
@@ -324,6 +341,7 @@ mod tests {
                 rotation: 0.0,
             },
             extent: EXTENT,
+            common_offset: false,
         };
         let a = 10f64.to_radians();
         let d = Vector2::new(-a.sin(), a.cos());

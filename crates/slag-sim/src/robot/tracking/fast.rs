@@ -27,7 +27,11 @@
 //!
 //! The first sum is precomputed per `s` bin, the product per occluder
 //! configuration (one `ln`), and only the rays both boxes reach (~1–2 per
-//! cell) are combined per cell. Every per-ray quantity comes from the same
+//! cell) are combined per cell. The occluder offset's sums (see `offset`)
+//! follow the same split: accumulated per occluder configuration, with the
+//! paired rays' responsibilities corrected per cell, and `ln F` computed
+//! once per configuration unless a cell corrects it. Every per-ray quantity
+//! comes from the same
 //! functions as in [`super::generic`], so the two paths agree up to
 //! rounding (tested to 1e-9).
 
@@ -35,9 +39,11 @@ use slag_core::belief::Grid;
 
 use super::beam::{
     BoxComponents, Component, RayReading, box_ratio, exclusive, pair_ratio, reaches,
+    second_front_term,
 };
 use super::faces::{FaceFrame, FaceRay};
 use super::generic::Rays;
+use super::offset::{OffsetMemory, OffsetPrior, OffsetSums};
 use super::scene::BoxFaces;
 
 /// Two values of `s + dx` closer than this (m) are one occluder position.
@@ -658,10 +664,14 @@ struct Occluders {
     /// Whether a product over the scan's rays can leave `[1/LIMIT, LIMIT]`
     /// (else the running products are never checked).
     fold: bool,
+    /// The offset's sums per position (when it is marginalised), and
+    /// `1/σ²`.
+    sums: Vec<OffsetSums>,
+    inv_var: f64,
 }
 
 impl Occluders {
-    fn new(nu: usize, n_rays: usize, fold: bool) -> Self {
+    fn new(nu: usize, n_rays: usize, fold: bool, inv_var: f64) -> Self {
         Self {
             k: [vec![0.0; nu], vec![0.0; nu]],
             j: [vec![0.0; nu], vec![0.0; nu]],
@@ -676,6 +686,8 @@ impl Occluders {
             need: vec![Span::EMPTY; nu],
             need_m: vec![Span::EMPTY; n_rays],
             fold,
+            sums: vec![OffsetSums::default(); nu],
+            inv_var,
         }
     }
 
@@ -689,12 +701,22 @@ impl Occluders {
         self.product.iter_mut().for_each(|p| *p = 1.0);
         self.log.iter_mut().for_each(|l| *l = 0.0);
         self.foot.iter_mut().for_each(|f| *f = Span::EMPTY);
+        self.sums
+            .iter_mut()
+            .for_each(|s| *s = OffsetSums::default());
     }
 
     /// Evaluates both faces on ray `r` at every position and records the
     /// positions reached.
     #[inline(never)]
-    fn ray(&mut self, faces: &[OccluderFace; 2], r: usize, even: bool, reading: &RayReading) {
+    fn ray(
+        &mut self,
+        faces: &[OccluderFace; 2],
+        r: usize,
+        even: bool,
+        reading: &RayReading,
+        offset: bool,
+    ) {
         let spans = [
             faces[0].positions(r, &self.affine[0], even),
             faces[1].positions(r, &self.affine[1], even),
@@ -760,6 +782,13 @@ impl Occluders {
             &mut s_bs[base..][..len],
         );
         let s_rho = &mut s_rho[base..][..len];
+        // The front face's share of the offset sums (range readings only).
+        let track = offset && !reading.no_return;
+        let front_ray = &faces[0].rays[r];
+        let (g_y, dt, inv) = (front_ray.dmu_dy, front_ray.dt, front_ray.inv);
+        let j_front = &self.j[0][start..][..len];
+        let sums = &mut self.sums[start..][..len];
+        let inv_var = self.inv_var;
         for x in 0..len {
             // `exclusive` (rarely needed: only where both faces have
             // coverage) and `box_ratio`, inline.
@@ -782,6 +811,13 @@ impl Occluders {
                 stamp[x] = current;
             }
             product[x] *= rho;
+            if track && qf > 0.0 {
+                let term = qf * fb[x];
+                if term > 0.0 {
+                    let g_t = -(fmu[x] * dt - j_front[x]) * inv;
+                    sums[x].add(term / rho, reading.z - fmu[x], g_y, g_t, inv_var);
+                }
+            }
             // Rays come in ascending order.
             let reached = total > 0.0;
             let f = &mut foot[x];
@@ -808,9 +844,18 @@ impl Occluders {
     }
 
     /// `ln Π ρ_r / (ρ_T,r ρ_O,r)` over the rays both the target at bin `i`
-    /// and the occluder at position `m` reach.
+    /// and the occluder at position `m` reach; with `offset` (the faces'
+    /// per-ray constants and the rays), the change those rays make to the
+    /// position's offset sums is added to `delta`.
     #[inline(never)]
-    fn both(&self, target: &TargetTable, i: usize, m: usize) -> f64 {
+    fn both(
+        &self,
+        target: &TargetTable,
+        i: usize,
+        m: usize,
+        offset: Option<(&OccluderFace, &Rays<'_>)>,
+        delta: &mut OffsetSums,
+    ) -> f64 {
         let span = target.reach[i].intersect(&self.foot[m]);
         if span.is_empty() {
             return 0.0;
@@ -845,7 +890,37 @@ impl Occluders {
                     beta: s_bs[index],
                 },
             ];
-            product *= pair_ratio(t, &o) * t_inv[r] / s_rho[index];
+            let pair = pair_ratio(t, &o);
+            product *= pair * t_inv[r] / s_rho[index];
+            if let Some((front, rays)) = offset {
+                let reading = &rays.readings[r];
+                if !reading.no_return && qf > 0.0 {
+                    // The front face's responsibility alone (as added in
+                    // `ray`) and beside the target.
+                    let alone = qf * o[0].beta;
+                    let paired = second_front_term(t, &o);
+                    let (w_alone, w_pair) = (
+                        if alone > 0.0 {
+                            alone / s_rho[index]
+                        } else {
+                            0.0
+                        },
+                        if paired > 0.0 { paired / pair } else { 0.0 },
+                    );
+                    if w_alone != w_pair {
+                        let fr = &front.rays[r];
+                        let mu = o[0].mu;
+                        let g_t = fr.dmu_dtheta(mu, self.j[0][m]);
+                        delta.add(
+                            w_pair - w_alone,
+                            reading.z - mu,
+                            fr.dmu_dy,
+                            g_t,
+                            self.inv_var,
+                        );
+                    }
+                }
+            }
             if self.fold && !(product > 1.0 / PRODUCT_LIMIT && product < PRODUCT_LIMIT) {
                 log += product.ln();
                 product = 1.0;
@@ -860,14 +935,21 @@ impl Occluders {
 }
 
 /// Writes the log-likelihood of every cell centre of `layout`'s grid into
-/// `out` (flat-index order; `out.len()` must be the cell count).
+/// `out` (flat-index order; `out.len()` must be the cell count). With
+/// `memory` (and an offset prior in `faces`), each cell's offset factor is
+/// the predictive one given the scans `memory` holds, and this scan is
+/// added to it.
 pub(crate) fn log_likelihoods(
     layout: &GridLayout,
     faces: &BoxFaces,
     hit_var: f64,
     rays: &Rays<'_>,
     out: &mut [f64],
+    mut memory: Option<&mut OffsetMemory>,
 ) {
+    if let Some(m) = memory.as_deref_mut() {
+        m.ensure(out.len());
+    }
     let n = rays.dirs.len();
     let target = TargetTable::new(layout, faces, hit_var, rays);
     let (n_dx, n_dy, n_th) = (layout.dx.len(), layout.dy.len(), layout.dtheta.len());
@@ -885,7 +967,8 @@ pub(crate) fn log_likelihoods(
     }
     // NaN folds too: only a finite, small exponent skips the check.
     let fold = pos.max(neg).partial_cmp(&600.0) != Some(std::cmp::Ordering::Less);
-    let mut occ = Occluders::new(layout.u.len(), n, fold);
+    let prior: Option<&OffsetPrior> = faces.offset();
+    let mut occ = Occluders::new(layout.u.len(), n, fold, 1.0 / hit_var);
     for (need, pairs) in occ.need.iter_mut().zip(&layout.pairs) {
         for &(i, _) in pairs {
             *need = need.hull(&target.reach[i]);
@@ -916,13 +999,35 @@ pub(crate) fn log_likelihoods(
                 occ.affine[f] = AffineAnchors::of(&occ.k[f], &occ.j[f]);
             }
             for r in 0..n {
-                occ.ray(&occ_faces, r, even, &rays.readings[r]);
+                occ.ray(&occ_faces, r, even, &rays.readings[r], prior.is_some());
             }
+            let offset = prior.map(|_| (&occ_faces[0], rays));
             for (m, pairs) in layout.pairs.iter().enumerate() {
                 let o_ll = occ.log_likelihood(m);
+                let sums = occ.sums[m];
+                let o_factor = match (prior, &memory) {
+                    (Some(p), None) => p.ln_factor(&sums),
+                    _ => 0.0,
+                };
                 for &(i, j) in pairs {
                     let cell = ((i * n_dx + j) * n_dy + k) * n_th + l;
-                    let value = target.ll[i] + o_ll + occ.both(&target, i, m);
+                    let mut delta = OffsetSums::default();
+                    let paired = occ.both(&target, i, m, offset, &mut delta);
+                    let corrected = delta != OffsetSums::default();
+                    let factor = match (prior, memory.as_deref_mut()) {
+                        (Some(p), Some(mem)) => mem.observe(
+                            p,
+                            cell,
+                            &if corrected {
+                                sums.plus(&delta, 1.0)
+                            } else {
+                                sums
+                            },
+                        ),
+                        (Some(p), None) if corrected => p.ln_factor(&sums.plus(&delta, 1.0)),
+                        _ => o_factor,
+                    };
+                    let value = target.ll[i] + o_ll + paired + factor;
                     if let Some(slot) = out.get_mut(cell) {
                         *slot = value;
                     }

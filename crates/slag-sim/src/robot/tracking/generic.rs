@@ -7,8 +7,10 @@ use serde::{Deserialize, Serialize};
 
 use super::beam::{
     BoxComponents, Component, RayReading, exclusive, first_hit_probabilities, pair_ratio,
+    second_front_term,
 };
 use super::faces::{FaceFrame, FaceRay};
+use super::offset::OffsetSums;
 use super::scene::BoxFaces;
 
 /// One scan's rays: the laser's origin, the unit ray directions and their
@@ -53,27 +55,51 @@ impl StateFaces {
     /// The target's and the occluder's components on one ray.
     fn components(
         &self,
-        d: &Vector2<f64>,
-        hit_var: f64,
+        rays: &[FaceRay; 4],
         reading: &RayReading,
     ) -> (BoxComponents, BoxComponents) {
-        let rays = self.rays(d, hit_var);
         let c = |f: usize| rays[f].component(self.anchors[f].0, self.anchors[f].1, reading);
         (exclusive([c(0), c(1)]), exclusive([c(2), c(3)]))
     }
 }
 
-/// `Σ_rays ln ρ` of state `w` (4 values).
+/// `Σ_rays ln ρ` of state `w` (4 values), plus the cell's occluder offset
+/// factor `ln F` when `faces` marginalises it (see `offset`).
 pub(crate) fn log_likelihood(faces: &BoxFaces, hit_var: f64, rays: &Rays<'_>, w: &[f64]) -> f64 {
+    let mut sums = OffsetSums::default();
+    let ll: f64 = ray_terms(faces, hit_var, rays, w, &mut sums).sum();
+    ll + faces.offset().map_or(0.0, |prior| prior.ln_factor(&sums))
+}
+
+/// Each ray's `ln ρ` of state `w`, adding its share of the offset sums to
+/// `sums` as it goes (when `faces` marginalises the offset).
+pub(crate) fn ray_terms<'a>(
+    faces: &'a BoxFaces,
+    hit_var: f64,
+    rays: &'a Rays<'a>,
+    w: &[f64],
+    sums: &'a mut OffsetSums,
+) -> impl Iterator<Item = f64> + 'a {
     let state = StateFaces::new(faces, &rays.laser, w);
+    let inv_var = 1.0 / hit_var;
     rays.dirs
         .iter()
         .zip(rays.readings)
-        .map(|(d, reading)| {
-            let (t, o) = state.components(d, hit_var, reading);
-            pair_ratio(&t, &o).ln()
+        .map(move |(d, reading)| {
+            let face_rays = state.rays(d, hit_var);
+            let (t, o) = state.components(&face_rays, reading);
+            let rho = pair_ratio(&t, &o);
+            if faces.offset().is_some() && !reading.no_return {
+                let term = second_front_term(&t, &o);
+                if term > 0.0 {
+                    let front = &face_rays[2];
+                    let mu = o[0].mu;
+                    let g_t = front.dmu_dtheta(mu, state.anchors[2].1);
+                    sums.add(term / rho, reading.z - mu, front.dmu_dy, g_t, inv_var);
+                }
+            }
+            rho.ln()
         })
-        .sum()
 }
 
 /// Which face of which box.

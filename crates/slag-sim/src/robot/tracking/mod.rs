@@ -44,6 +44,10 @@
 //!   coordinate taken as uniform with the variance `Σ_j (∂c/∂w_j)² h_j²/12`:
 //!   a linear ramp across a face's known corner). The generic (any state)
 //!   path uses the same cell widths, so the two paths are one model.
+//! * **The occluder's offset within a cell** (`filter.beam.occluder_offset`,
+//!   see `offset`): by default its `dy` and `dθ` are not spread per ray
+//!   but marginalised as the one unknown they are, in closed form, and
+//!   remembered per cell across the scans since the last push.
 //!
 //! # Speed
 //!
@@ -66,6 +70,7 @@ mod beam;
 mod faces;
 mod fast;
 mod generic;
+mod offset;
 mod scene;
 
 pub use generic::{FaceId, RayMixture, RaySurface};
@@ -81,12 +86,13 @@ use slag_core::model::StateLayout;
 use super::push::PushModel;
 use super::{BeliefGeometry, FrontLine, UNCERTAIN_DIM};
 use crate::SimError;
-use crate::config::ScenarioConfig;
+use crate::config::{OccluderOffset, ScenarioConfig};
 use crate::geometry::{BoxPose, BoxSize};
 use crate::laser::Laser;
 use beam::{BeamParams, RayReading};
 use fast::GridLayout;
 use generic::Rays;
+use offset::SharedOffsetMemory;
 use scene::BoxFaces;
 
 /// Dimension of the known state `(tip_x, tip_y)`.
@@ -133,6 +139,9 @@ pub struct BoxTracking {
     nominal: BoxSize,
     process_noise: Option<Vec<f64>>,
     exponent: f64,
+    /// Each cell's occluder-offset posterior since the last push, with
+    /// `filter.beam.occluder_offset = "across_scans"`.
+    offsets: Option<SharedOffsetMemory>,
 }
 
 impl BoxTracking {
@@ -165,6 +174,8 @@ impl BoxTracking {
                 &grid,
                 config.filter.beam.bin_width_spread,
                 config.filter.beam.profile_box_widths,
+                config.filter.beam.bin_width_spread
+                    && config.filter.beam.occluder_offset != OccluderOffset::PerRay,
             ),
             beam: BeamParams::new(config),
             laser,
@@ -176,6 +187,9 @@ impl BoxTracking {
             nominal: config.filter.nominal_size(config),
             process_noise: noise.iter().any(|v| *v > 0.0).then(|| noise.to_vec()),
             exponent: config.filter.beam.likelihood_exponent,
+            offsets: (config.filter.beam.bin_width_spread
+                && config.filter.beam.occluder_offset == OccluderOffset::AcrossScans)
+                .then(SharedOffsetMemory::default),
         })
     }
 
@@ -264,6 +278,15 @@ impl BoxTracking {
         Ok(())
     }
 
+    /// Forgets the scans recorded in the cells' occluder-offset posteriors
+    /// (with `filter.beam.occluder_offset = "across_scans"`; see
+    /// [`TrackingModel::log_likelihood_batch`]), as a push does.
+    pub fn forget_offsets(&self) {
+        if let Some(offsets) = &self.offsets {
+            offsets.invalidate();
+        }
+    }
+
     /// Whether `states` are exactly the grid's cell centres, in order (bit
     /// for bit).
     fn is_grid(&self, states: &[f64]) -> bool {
@@ -336,6 +359,13 @@ impl TrackingModel for BoxTracking {
         Ok(out[0])
     }
 
+    /// On exactly the grid's cell centres, the fast path; with
+    /// `filter.beam.occluder_offset = "across_scans"` each cell's factor
+    /// for its occluder's offset is then the predictive one given the scans
+    /// recorded since the last push, and this scan is recorded: call it
+    /// once per scan, as the histogram filter's update does (or call
+    /// [`BoxTracking::forget_offsets`] first). Any other batch is evaluated
+    /// state by state, with the factor of this scan alone.
     fn log_likelihood_batch(
         &self,
         known: &[f64],
@@ -355,7 +385,15 @@ impl TrackingModel for BoxTracking {
             states.len(),
         )?;
         let rays = self.rays(&tip, &readings);
-        fast::log_likelihoods(&self.layout, &self.faces, self.beam.hit_var, &rays, out);
+        let mut memory = self.offsets.as_ref().map(SharedOffsetMemory::lock);
+        fast::log_likelihoods(
+            &self.layout,
+            &self.faces,
+            self.beam.hit_var,
+            &rays,
+            out,
+            memory.as_deref_mut(),
+        );
         if self.exponent != 1.0 {
             out.iter_mut().for_each(|o| *o *= self.exponent);
         }
@@ -375,6 +413,9 @@ impl TrackingModel for BoxTracking {
         match self.push.push(&self.geometry, uncertain, &before, &after) {
             Some(pushed) => {
                 out.copy_from_slice(&pushed);
+                if let Some(offsets) = &self.offsets {
+                    offsets.invalidate();
+                }
                 Ok(true)
             }
             None => Ok(false),
@@ -406,5 +447,107 @@ impl TrackingModel for BoxTracking {
     /// `filter.process_noise` (`None` if all zero).
     fn process_noise_std(&self) -> Option<Vec<f64>> {
         self.process_noise.clone()
+    }
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+
+    /// Two scans from one pose through the grid's batch, which remembers
+    /// each cell's offset evidence, equal one scan of both scans' rays by
+    /// the state-by-state path: the predictive factors multiply into the
+    /// marginal of both scans. After `forget_offsets` (as after a push) a
+    /// scan is again one scan's.
+    #[test]
+    fn remembered_offsets_equal_one_scan_of_both_scans_rays() {
+        let config = ScenarioConfig::default();
+        assert_eq!(
+            config.filter.beam.occluder_offset,
+            OccluderOffset::AcrossScans
+        );
+        let line = FrontLine {
+            origin: Point2::new(0.0, 0.35),
+            angle_rad: 0.02,
+        };
+        let model = BoxTracking::new(&config, line).unwrap();
+        let tip = [0.01, 0.0];
+        let truth = [0.013, -0.02, 0.005, 0.03];
+        let base = model.expected_observation(&tip, &truth).unwrap();
+        let noisy = |phase: f64| -> Vec<f64> {
+            base.iter()
+                .enumerate()
+                .map(|(i, v)| {
+                    if *v < 1.0 {
+                        v + 0.008 * (i as f64 * 1.7 + phase).sin()
+                    } else {
+                        *v
+                    }
+                })
+                .collect()
+        };
+        let (z1, z2) = (noisy(0.0), noisy(2.0));
+        let n = model.grid().cell_count();
+        let states = model.centres.clone();
+        let (mut first, mut second, mut again) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+        model
+            .log_likelihood_batch(&tip, &states, &z1, &mut first)
+            .unwrap();
+        model
+            .log_likelihood_batch(&tip, &states, &z2, &mut second)
+            .unwrap();
+        model.forget_offsets();
+        model
+            .log_likelihood_batch(&tip, &states, &z1, &mut again)
+            .unwrap();
+        assert_eq!(first, again);
+
+        let readings: Vec<RayReading> = model
+            .readings(&z1)
+            .unwrap()
+            .into_iter()
+            .chain(model.readings(&z2).unwrap())
+            .collect();
+        let dirs: Vec<Vector2<f64>> = model.dirs.iter().chain(&model.dirs).copied().collect();
+        let laser = model.laser.origin(&Point2::new(tip[0], tip[1]));
+        let rays = Rays {
+            laser,
+            dirs: &dirs,
+            readings: &readings,
+        };
+        let both = |c: usize| {
+            generic::log_likelihood(
+                &model.faces,
+                model.beam.hit_var,
+                &rays,
+                &states[4 * c..4 * c + 4],
+            )
+        };
+        let offset = first[0] + second[0] - both(0);
+        let mut checked = 0;
+        for c in (0..n).step_by(13) {
+            let want = both(c);
+            let got = first[c] + second[c];
+            assert!(
+                (got - want - offset).abs() < 1e-8 * (1.0 + (want - both(0)).abs()),
+                "cell {c}: two scans {got}, one of both {want}"
+            );
+            checked += 1;
+        }
+        assert!(checked > 1000);
+        // The memory matters: a scan's factor given the first differs from
+        // its factor alone somewhere.
+        let mut alone = vec![0.0; n];
+        model.forget_offsets();
+        model
+            .log_likelihood_batch(&tip, &states, &z2, &mut alone)
+            .unwrap();
+        let largest = alone
+            .iter()
+            .zip(&second)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
+        assert!(largest > 0.1, "memory changed nothing: {largest}");
     }
 }

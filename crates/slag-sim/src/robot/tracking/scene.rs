@@ -17,6 +17,7 @@ use nalgebra::{Point2, Vector2};
 use slag_core::belief::Grid;
 
 use super::faces::{CellSpread, Extent, FaceFrame};
+use super::offset::OffsetPrior;
 use crate::config::GeometryConfig;
 use crate::robot::FrontLine;
 
@@ -31,20 +32,26 @@ pub(crate) struct BoxFaces {
     depth: Extent,
     target_spread: CellSpread,
     occluder_spread: CellSpread,
+    offset: Option<OffsetPrior>,
 }
 
 impl BoxFaces {
     /// The faces for `line`, with box sizes from `geometry` and, if
     /// `bin_spread`, the cell spreads of `grid` (dimensions `(s, dx, dy,
     /// dθ)`). With `profile_widths` each ray takes the unknown widths at
-    /// their most favourable for its reading (see `Extent::given`).
+    /// their most favourable for its reading (see `Extent::given`). With
+    /// `common_offset` (and `bin_spread`) the occluder's `dy` and `dθ`
+    /// offsets within a cell are marginalised once per scan (see `offset`)
+    /// rather than spread over its front face's rays.
     pub fn new(
         line: &FrontLine,
         geometry: &GeometryConfig,
         grid: &Grid,
         bin_spread: bool,
         profile_widths: bool,
+        common_offset: bool,
     ) -> Self {
+        let width = |j: usize| grid.widths().get(j).copied().unwrap_or(0.0);
         let var = |j: usize| {
             if bin_spread {
                 grid.widths().get(j).map_or(0.0, |h| h * h / 12.0)
@@ -76,7 +83,15 @@ impl BoxFaces {
                 normal: var(2),
                 rotation: var(3),
             },
+            offset: (bin_spread && common_offset).then(|| OffsetPrior::new(width(2), width(3))),
         }
+    }
+
+    /// The prior of the occluder's offset within a cell, when it is
+    /// marginalised once per scan.
+    #[inline]
+    pub fn offset(&self) -> Option<&OffsetPrior> {
+        self.offset.as_ref()
     }
 
     /// The target's front-left corner at `s`.
@@ -100,6 +115,7 @@ impl BoxFaces {
             e2: self.e2,
             spread: self.target_spread,
             extent,
+            common_offset: false,
         };
         [
             frame(self.e1, self.e2, self.width),
@@ -113,14 +129,20 @@ impl BoxFaces {
         let angle = self.line_angle + dtheta;
         let f1 = Vector2::new(angle.cos(), angle.sin());
         let f2 = Vector2::new(-f1.y, f1.x);
-        let frame = |t, n, extent| FaceFrame {
+        let frame = |t, n, extent, common_offset| FaceFrame {
             t,
             n,
             e1: self.e1,
             e2: self.e2,
             spread: self.occluder_spread,
             extent,
+            common_offset,
         };
-        [frame(-f1, f2, self.width), frame(f2, -f1, self.depth)]
+        // (The side face's range moves with `dy`, `dθ` only to the order of
+        // `dθ`: it keeps its per-ray spread.)
+        [
+            frame(-f1, f2, self.width, self.offset.is_some()),
+            frame(f2, -f1, self.depth, false),
+        ]
     }
 }

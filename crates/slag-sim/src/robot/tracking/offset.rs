@@ -1,0 +1,415 @@
+//! The occluder's offset within a grid cell, marginalised once per scan.
+//!
+//! A cell stands for every state in it. Its occluder's depth `dy` and
+//! orientation `dθ` lie somewhere within the cell's bins, at an offset
+//! `δ = (δ_y, δ_θ)` from the centre that is **one unknown shared by every
+//! ray** of the scan. Spreading each ray's expected range over the cell
+//! (the flat top of [`super::beam`]) treats the offset as independent per
+//! ray: every ray the occluder's front face explains then pays the flat
+//! top's lower density (`1/(2Δ + √(2π)σ)` against `1/(√(2π)σ)`, ≈ 0.7 nats
+//! for the default 2.4 cm `dy` bins and σ = 1 cm), while the target's front
+//! face, the fitted line itself, pays nothing. Where the two faces are
+//! flush (the hard case's pressed boxes) that charge moves the belief
+//! toward the states that give the target more rays, scan after scan,
+//! although the scan cannot tell them apart.
+//!
+//! Instead, the front face's rays use the sharp Gaussian at the cell
+//! centre (`Δ` from the cell's `s`, `dx` only), and the cell's likelihood
+//! is multiplied once by
+//!
+//! ```text
+//! F = E_δ[ Π_r ρ_r(δ) / ρ_r(0) ]
+//! ```
+//!
+//! with `δ_y ~ U[−h_y/2, h_y/2]` and `δ_θ ~ N(0, h_θ²/12)` (the uniform's
+//! variance; its spread of the range is a fifth of `δ_y`'s for the default
+//! bins, and a Gaussian integrates in closed form). Each ray's ratio is a
+//! mixture in which only the front face's hit term moves with `δ`: its
+//! range moves by `g_r·δ`, with `g_y = ∂μ/∂dy = (e₂·n)/(d·n)` and `g_θ =
+//! ∂μ/∂dθ = −c/(d·n)` (`c` the crossing coordinate from the corner). By
+//! Jensen's inequality over the mixture, with `w_r` the front face's share
+//! of `ρ_r(0)` (its responsibility) and `e_r = z_r − μ_r`,
+//!
+//! ```text
+//! ln ρ_r(δ) − ln ρ_r(0) ≥ w_r (2 e_r g_r·δ − (g_r·δ)²) / (2σ²)
+//! ```
+//!
+//! (equality at `δ = 0`; the EM bound), so `ln Π_r ρ_r(δ)/ρ_r(0) ≥ Bᵀδ −
+//! ½ δᵀAδ` with `A = Σ_r w_r g_r g_rᵀ/σ²`, `B = Σ_r w_r e_r g_r/σ²`, and
+//! `F` is the Gaussian integral of that bound over the offset's prior:
+//! closed form ([`OffsetPrior::ln_factor`]). A cell that fits the scan
+//! best somewhere inside itself gets `F ≈ exp(½ BᵀA⁻¹B)·√(2π/A_y)/h_y·…`:
+//! one Occam factor per scan for the whole face, not one per ray. No
+//! returns are left out of the sums (their term is a tail probability,
+//! nearly constant in `δ`).
+//!
+//! **Across scans.** The offset is also shared by every scan of a static
+//! scene. Paid per scan, the Occam factor `∝ A^{−1/2}` favours, scan after
+//! scan, the cells whose occluder explains fewer rays. With
+//! [`OffsetMemory`] each cell keeps the sums `S` of the scans since the
+//! last push (its offset's posterior, Gaussian under the bound) and a scan
+//! multiplies in `F(S + s)/F(S)`, the predictive factor: the product over
+//! scans is `F(ΣS)`, the marginal of all of them, with one Occam factor in
+//! all (a Rao–Blackwellised histogram filter).
+
+use super::beam::erfc;
+
+/// The five sums `A_yy, A_yθ, A_θθ, B_y, B_θ` of one cell (see the module
+/// documentation), in units of `1/σ²`.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub(crate) struct OffsetSums {
+    pub a_yy: f64,
+    pub a_yt: f64,
+    pub a_tt: f64,
+    pub b_y: f64,
+    pub b_t: f64,
+}
+
+impl OffsetSums {
+    /// Adds a ray with responsibility `w`, residual `e = z − μ` and range
+    /// derivatives `g_y`, `g_θ`, scaled by `inv_var = 1/σ²`.
+    #[inline(always)]
+    pub fn add(&mut self, w: f64, e: f64, g_y: f64, g_t: f64, inv_var: f64) {
+        let s = w * inv_var;
+        self.a_yy += s * g_y * g_y;
+        self.a_yt += s * g_y * g_t;
+        self.a_tt += s * g_t * g_t;
+        self.b_y += s * e * g_y;
+        self.b_t += s * e * g_t;
+    }
+
+    /// `self + sign · other`.
+    #[inline]
+    pub fn plus(&self, other: &OffsetSums, sign: f64) -> OffsetSums {
+        OffsetSums {
+            a_yy: self.a_yy + sign * other.a_yy,
+            a_yt: self.a_yt + sign * other.a_yt,
+            a_tt: self.a_tt + sign * other.a_tt,
+            b_y: self.b_y + sign * other.b_y,
+            b_t: self.b_t + sign * other.b_t,
+        }
+    }
+}
+
+/// Each grid cell's offset sums over the scans seen since it was cleared,
+/// and `ln F` of them.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub(crate) struct OffsetMemory {
+    sums: Vec<OffsetSums>,
+    ln_f: Vec<f64>,
+}
+
+impl OffsetMemory {
+    /// Forgets every scan.
+    pub fn clear(&mut self) {
+        self.sums.clear();
+        self.ln_f.clear();
+    }
+
+    /// Makes room for `cells` cells (forgetting everything if the count
+    /// changed).
+    pub fn ensure(&mut self, cells: usize) {
+        if self.sums.len() != cells {
+            self.sums = vec![OffsetSums::default(); cells];
+            self.ln_f = vec![0.0; cells];
+        }
+    }
+
+    /// Records a scan's sums `scan` for `cell` (in range after
+    /// [`OffsetMemory::ensure`]) and returns its predictive factor `ln
+    /// F(S + s) − ln F(S)`.
+    #[inline]
+    pub fn observe(&mut self, prior: &OffsetPrior, cell: usize, scan: &OffsetSums) -> f64 {
+        let (Some(sums), Some(ln_f)) = (self.sums.get_mut(cell), self.ln_f.get_mut(cell)) else {
+            return prior.ln_factor(scan);
+        };
+        *sums = sums.plus(scan, 1.0);
+        let next = prior.ln_factor(sums);
+        let increment = next - *ln_f;
+        *ln_f = next;
+        increment
+    }
+}
+
+/// An [`OffsetMemory`] behind a lock, for a model used through `&self`,
+/// with a flag that a push has made it stale (it is cleared before the
+/// next scan is recorded). Cloning copies the memory.
+#[derive(Debug, Default)]
+pub(crate) struct SharedOffsetMemory {
+    memory: std::sync::Mutex<OffsetMemory>,
+    stale: std::sync::atomic::AtomicBool,
+}
+
+impl SharedOffsetMemory {
+    /// The memory, cleared first if a push made it stale (a lock poisoned
+    /// by a panic elsewhere is taken over: the memory is plain data).
+    pub fn lock(&self) -> std::sync::MutexGuard<'_, OffsetMemory> {
+        let mut guard = self
+            .memory
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner);
+        if self.stale.swap(false, std::sync::atomic::Ordering::Relaxed) {
+            guard.clear();
+        }
+        guard
+    }
+
+    /// Marks the memory stale: the cells' occluders have moved.
+    pub fn invalidate(&self) {
+        self.stale.store(true, std::sync::atomic::Ordering::Relaxed);
+    }
+}
+
+impl Clone for SharedOffsetMemory {
+    fn clone(&self) -> Self {
+        let stale = self.stale.load(std::sync::atomic::Ordering::Relaxed);
+        let memory = self
+            .memory
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner)
+            .clone();
+        Self {
+            memory: std::sync::Mutex::new(memory),
+            stale: std::sync::atomic::AtomicBool::new(stale),
+        }
+    }
+}
+
+/// The prior of a cell's occluder offset: `δ_y` uniform over `±half_dy`,
+/// `δ_θ` Gaussian with variance `var_dtheta`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct OffsetPrior {
+    /// Half the `dy` bin width (m).
+    pub half_dy: f64,
+    /// Variance of `δ_θ`: the `dθ` bin's `h²/12` (rad²).
+    pub var_dtheta: f64,
+}
+
+impl OffsetPrior {
+    /// The prior of a grid with bin widths `h_dy` (m) and `h_dtheta` (rad).
+    pub fn new(h_dy: f64, h_dtheta: f64) -> Self {
+        Self {
+            half_dy: 0.5 * h_dy,
+            var_dtheta: h_dtheta * h_dtheta / 12.0,
+        }
+    }
+
+    /// `ln E_δ[exp(Bᵀδ − ½ δᵀAδ)]` over the prior.
+    ///
+    /// `δ_θ` is integrated first (Gaussian against Gaussian), leaving
+    /// `exp(c₀ + B′δ_y − ½A′δ_y²)` with `a = A_θθ + 1/p_θ`, `A′ = A_yy −
+    /// A_yθ²/a`, `B′ = B_y − B_θ A_yθ/a` and `c₀ = B_θ²/(2a) − ½ ln(p_θ a)`;
+    /// then `δ_y` over its interval ([`ln_uniform_gaussian`]).
+    pub fn ln_factor(&self, s: &OffsetSums) -> f64 {
+        let (a_y, b_y, c0) = if self.var_dtheta > 0.0 {
+            let a = s.a_tt + 1.0 / self.var_dtheta;
+            (
+                (s.a_yy - s.a_yt * s.a_yt / a).max(0.0),
+                s.b_y - s.b_t * s.a_yt / a,
+                0.5 * s.b_t * s.b_t / a - 0.5 * (self.var_dtheta * a).ln(),
+            )
+        } else {
+            (s.a_yy, s.b_y, 0.0)
+        };
+        c0 + ln_uniform_gaussian(a_y, b_y, self.half_dy)
+    }
+}
+
+/// `ln[(1/2H) ∫_{−H}^{H} exp(Bδ − ½Aδ²) dδ]` for `A ≥ 0`, stable for every
+/// `A`, `B` (0 for `H = 0`).
+///
+/// With `t = √(A/2)`, `x± = ±tH − B/(2t)` the integral is `exp(B²/(2A))
+/// (√π/2t)(erf(x₊) − erf(x₋))`; for `B ≥ 0` (the integral is even in `B`)
+/// and `x₊ < 0` (the peak `B/A` beyond `H`) it is written with the scaled
+/// `erfcx` from the value at `δ = H`. For `tH < 0.1` the curvature is taken
+/// to first order: `ln sinhc(BH) − ½A E[δ²]` under the density `∝ e^{Bδ}`
+/// (error below `(AH²)²/8 ≈ 5e-5`).
+pub(crate) fn ln_uniform_gaussian(a: f64, b: f64, half: f64) -> f64 {
+    if half <= 0.0 {
+        return 0.0;
+    }
+    let b = b.abs();
+    let t = (0.5 * a.max(0.0)).sqrt();
+    let th = t * half;
+    if th < 0.1 {
+        let x = b * half;
+        return ln_sinhc(x) - 0.5 * a * half * half * tilted_second_moment(x);
+    }
+    let shift = b / (2.0 * t);
+    let (upper, lower) = (th - shift, -th - shift);
+    let half_sqrt_pi = 0.5 * std::f64::consts::PI.sqrt();
+    let common = (half_sqrt_pi / t).ln() - (2.0 * half).ln();
+    if upper >= 0.0 {
+        // The peak within the interval: B²/(2A) ≤ AH²/2.
+        0.5 * b * b / a + (erf_nonneg(upper) + erf_nonneg(-lower)).ln() + common
+    } else {
+        // Beyond it: erf(x₊) − erf(x₋) = erfc(p) − erfc(m), p = −x₊ < m.
+        let (p, m) = (-upper, -lower);
+        let gap = (m - p) * (m + p);
+        let at_edge = b * half - 0.5 * a * half * half;
+        at_edge + (erfcx(p) - (-gap).exp() * erfcx(m)).ln() + common
+    }
+}
+
+/// `ln(sinh x / x)`.
+fn ln_sinhc(x: f64) -> f64 {
+    let x = x.abs();
+    if x < 1e-3 {
+        x * x / 6.0
+    } else if x < 20.0 {
+        (x.sinh() / x).ln()
+    } else {
+        x - (2.0 * x).ln() + (-2.0 * x).exp().ln_1p()
+    }
+}
+
+/// `E[δ²]/H²` under the density `∝ e^{Bδ}` on `[−H, H]`, `x = BH`: `1 −
+/// 2 coth(x)/x + 2/x²` (its series near 0).
+fn tilted_second_moment(x: f64) -> f64 {
+    let x = x.abs();
+    if x < 0.1 {
+        let x2 = x * x;
+        1.0 / 3.0 + 2.0 * x2 / 45.0 - 4.0 * x2 * x2 / 945.0
+    } else {
+        1.0 - 2.0 / (x * x.tanh()) + 2.0 / (x * x)
+    }
+}
+
+/// `erf(x)` for `x ≥ 0`: its Taylor series below 0.5 (to 1e-10), else `1 −
+/// erfc(x)`.
+fn erf_nonneg(x: f64) -> f64 {
+    if x < 0.5 {
+        let x2 = x * x;
+        let mut term = x;
+        let mut sum = x;
+        for n in 1..10 {
+            term *= -x2 / n as f64;
+            sum += term / (2 * n + 1) as f64;
+        }
+        sum * std::f64::consts::FRAC_2_SQRT_PI
+    } else {
+        1.0 - erfc(x)
+    }
+}
+
+/// The scaled complementary error function `erfcx(x) = e^{x²} erfc(x)`
+/// for `x ≥ 0` (the Chebyshev fit of [`erfc`] without its `e^{−x²}`).
+fn erfcx(x: f64) -> f64 {
+    let z = x.max(0.0);
+    if z < 1.0 {
+        return (z * z).exp() * erfc(z);
+    }
+    let t = 1.0 / (1.0 + 0.5 * z);
+    let poly = -1.265_512_23
+        + t * (1.000_023_68
+            + t * (0.374_091_96
+                + t * (0.096_784_18
+                    + t * (-0.186_288_06
+                        + t * (0.278_868_07
+                            + t * (-1.135_203_98
+                                + t * (1.488_515_87 + t * (-0.822_152_23 + t * 0.170_872_77))))))));
+    t * poly.exp()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `ln[(1/2H)∫ exp(Bδ − ½Aδ²)]` by the composite Simpson rule on a
+    /// fine grid, scaled by its maximum so that nothing overflows.
+    fn quadrature(a: f64, b: f64, half: f64) -> f64 {
+        let n = 200_000;
+        let h = 2.0 * half / n as f64;
+        let f = |d: f64| b * d - 0.5 * a * d * d;
+        let peak = (0..=n)
+            .map(|i| f(-half + i as f64 * h))
+            .fold(f64::NEG_INFINITY, f64::max);
+        let sum: f64 = (0..=n)
+            .map(|i| {
+                let w = if i == 0 || i == n {
+                    1.0
+                } else if i % 2 == 1 {
+                    4.0
+                } else {
+                    2.0
+                };
+                w * (f(-half + i as f64 * h) - peak).exp()
+            })
+            .sum();
+        peak + (sum * h / 3.0 / (2.0 * half)).ln()
+    }
+
+    #[test]
+    fn the_interval_integral_matches_quadrature_in_every_regime() {
+        let half = 0.012;
+        // A from "no ray" to "60 rays at σ = 1 cm", B from 0 to far beyond
+        // the interval on both sides.
+        for a in [0.0, 1.0, 100.0, 3e3, 1e4, 1e5, 6e5] {
+            for b in [0.0, 1.0, -30.0, 200.0, 2e3, -1e4, 5e4] {
+                let got = ln_uniform_gaussian(a, b, half);
+                let want = quadrature(a, b, half);
+                let tol = if a * half * half < 0.02 { 1e-4 } else { 1e-6 };
+                assert!(
+                    (got - want).abs() <= tol * want.abs().max(1.0),
+                    "A {a} B {b}: {got} vs {want}"
+                );
+            }
+        }
+        assert_eq!(ln_uniform_gaussian(5.0, 3.0, 0.0), 0.0);
+    }
+
+    #[test]
+    fn the_two_dimensional_factor_matches_quadrature() {
+        // δ_θ ~ N(0, p) by Gauss–Hermite-free brute force: a fine grid
+        // over ±8 standard deviations, δ_y over its interval.
+        let prior = OffsetPrior::new(0.024, 0.036);
+        let sums = OffsetSums {
+            a_yy: 2.5e5,
+            a_yt: 1.5e4,
+            a_tt: 2.0e3,
+            b_y: 1.2e3,
+            b_t: -60.0,
+        };
+        let sd = prior.var_dtheta.sqrt();
+        let n = 4000;
+        let h = 16.0 * sd / n as f64;
+        let mut terms = Vec::new();
+        for i in 0..=n {
+            let dt = -8.0 * sd + i as f64 * h;
+            let density = (-0.5 * dt * dt / prior.var_dtheta).exp()
+                / (std::f64::consts::TAU * prior.var_dtheta).sqrt();
+            let inner = ln_uniform_gaussian(sums.a_yy, sums.b_y - sums.a_yt * dt, prior.half_dy)
+                + sums.b_t * dt
+                - 0.5 * sums.a_tt * dt * dt;
+            terms.push(inner + density.ln());
+        }
+        let peak = terms.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+        let want = peak + (terms.iter().map(|t| (t - peak).exp()).sum::<f64>() * h).ln();
+        let got = prior.ln_factor(&sums);
+        assert!((got - want).abs() < 1e-6, "{got} vs {want}");
+        // No rays: no information, F = 1.
+        assert!(prior.ln_factor(&OffsetSums::default()).abs() < 1e-15);
+    }
+
+    #[test]
+    fn special_functions_match_known_values() {
+        assert!((erf_nonneg(0.3) - 0.328_626_759_459_127_4).abs() < 1e-12);
+        assert!((erf_nonneg(1.5) - 0.966_105_146_475_310_7).abs() < 1.2e-7);
+        assert!((erfcx(3.0) - 0.179_001_151_181_389_9).abs() < 1.2e-7 * 0.18);
+        assert!((erfcx(0.5) - 0.615_690_344_192_925_9).abs() < 1e-7);
+        // The series and the closed form meet at the switch.
+        assert!((tilted_second_moment(0.1 - 1e-12) - tilted_second_moment(0.1)).abs() < 1e-9);
+        // E[δ²] of the tilted density on [−1, 1], by the midpoint rule.
+        for x in [0.05, 0.5, 3.0, 30.0] {
+            let n = 100_000;
+            let (mut m0, mut m2) = (0.0, 0.0);
+            for i in 0..n {
+                let d = -1.0 + (i as f64 + 0.5) * 2.0 / n as f64;
+                let w = (x * (d - 1.0)).exp();
+                m0 += w;
+                m2 += w * d * d;
+            }
+            assert!((tilted_second_moment(x) - m2 / m0).abs() < 1e-6, "x = {x}");
+        }
+    }
+}
