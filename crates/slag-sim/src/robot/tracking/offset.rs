@@ -120,6 +120,10 @@ impl OffsetMemory {
     /// F(S + s) − ln F(S)`.
     #[inline]
     pub fn observe(&mut self, prior: &OffsetPrior, cell: usize, scan: &OffsetSums) -> f64 {
+        if *scan == OffsetSums::default() {
+            // Nothing on the occluder's front face: F(S + 0)/F(S) = 1.
+            return 0.0;
+        }
         let (Some(sums), Some(ln_f)) = (self.sums.get_mut(cell), self.ln_f.get_mut(cell)) else {
             return prior.ln_factor(scan);
         };
@@ -199,19 +203,24 @@ impl OffsetPrior {
     /// `δ_θ` is integrated first (Gaussian against Gaussian), leaving
     /// `exp(c₀ + B′δ_y − ½A′δ_y²)` with `a = A_θθ + 1/p_θ`, `A′ = A_yy −
     /// A_yθ²/a`, `B′ = B_y − B_θ A_yθ/a` and `c₀ = B_θ²/(2a) − ½ ln(p_θ a)`;
-    /// then `δ_y` over its interval ([`ln_uniform_gaussian`]).
+    /// then `δ_y` over its interval ([`ln_uniform_gaussian_scaled`]).
     pub fn ln_factor(&self, s: &OffsetSums) -> f64 {
-        let (a_y, b_y, c0) = if self.var_dtheta > 0.0 {
+        if self.var_dtheta > 0.0 {
             let a = s.a_tt + 1.0 / self.var_dtheta;
-            (
-                (s.a_yy - s.a_yt * s.a_yt / a).max(0.0),
-                s.b_y - s.b_t * s.a_yt / a,
-                0.5 * s.b_t * s.b_t / a - 0.5 * (self.var_dtheta * a).ln(),
-            )
+            let a_y = (s.a_yy - s.a_yt * s.a_yt / a).max(0.0);
+            let b_y = s.b_y - s.b_t * s.a_yt / a;
+            // e^{c₀} = e^{B_θ²/(2a)} / √(p_θ a), the root folded into the
+            // one logarithm taken below.
+            0.5 * s.b_t * s.b_t / a
+                + ln_uniform_gaussian_scaled(
+                    a_y,
+                    b_y,
+                    self.half_dy,
+                    1.0 / (self.var_dtheta * a).sqrt(),
+                )
         } else {
-            (s.a_yy, s.b_y, 0.0)
-        };
-        c0 + ln_uniform_gaussian(a_y, b_y, self.half_dy)
+            ln_uniform_gaussian_scaled(s.a_yy, s.b_y, self.half_dy, 1.0)
+        }
     }
 }
 
@@ -223,31 +232,39 @@ impl OffsetPrior {
 /// and `x₊ < 0` (the peak `B/A` beyond `H`) it is written with the scaled
 /// `erfcx` from the value at `δ = H`. For `tH < 0.1` the curvature is taken
 /// to first order: `ln sinhc(BH) − ½A E[δ²]` under the density `∝ e^{Bδ}`
-/// (error below `(AH²)²/8 ≈ 5e-5`).
-pub(crate) fn ln_uniform_gaussian(a: f64, b: f64, half: f64) -> f64 {
+/// (error below `(AH²)²/8 ≈ 5e-5`). Plus `ln scale` (`scale > 0`), folded
+/// into the one logarithm taken.
+#[inline]
+fn ln_uniform_gaussian_scaled(a: f64, b: f64, half: f64, scale: f64) -> f64 {
     if half <= 0.0 {
-        return 0.0;
+        return scale.ln();
     }
     let b = b.abs();
     let t = (0.5 * a.max(0.0)).sqrt();
     let th = t * half;
     if th < 0.1 {
         let x = b * half;
-        return ln_sinhc(x) - 0.5 * a * half * half * tilted_second_moment(x);
+        return ln_sinhc(x) - 0.5 * a * half * half * tilted_second_moment(x) + scale.ln();
     }
     let shift = b / (2.0 * t);
     let (upper, lower) = (th - shift, -th - shift);
-    let half_sqrt_pi = 0.5 * std::f64::consts::PI.sqrt();
-    let common = (half_sqrt_pi / t).ln() - (2.0 * half).ln();
+    // (√π/2t)/(2H), the integral's factor and the uniform's density.
+    let common = scale * 0.25 * std::f64::consts::PI.sqrt() / th;
     if upper >= 0.0 {
         // The peak within the interval: B²/(2A) ≤ AH²/2.
-        0.5 * b * b / a + (erf_nonneg(upper) + erf_nonneg(-lower)).ln() + common
+        0.5 * b * b / a + ((erf_nonneg(upper) + erf_nonneg(-lower)) * common).ln()
     } else {
         // Beyond it: erf(x₊) − erf(x₋) = erfc(p) − erfc(m), p = −x₊ < m.
         let (p, m) = (-upper, -lower);
         let gap = (m - p) * (m + p);
         let at_edge = b * half - 0.5 * a * half * half;
-        at_edge + (erfcx(p) - (-gap).exp() * erfcx(m)).ln() + common
+        // (e^{−gap} erfcx(m) < e^{−40} of erfcx(p): below rounding.)
+        let far = if gap > 40.0 {
+            0.0
+        } else {
+            (-gap).exp() * erfcx(m)
+        };
+        at_edge + ((erfcx(p) - far) * common).ln()
     }
 }
 
@@ -278,6 +295,10 @@ fn tilted_second_moment(x: f64) -> f64 {
 /// `erf(x)` for `x ≥ 0`: its Taylor series below 0.5 (to 1e-10), else `1 −
 /// erfc(x)`.
 fn erf_nonneg(x: f64) -> f64 {
+    if x > 6.0 {
+        // erfc(6) ≈ 2e-17: 1 to f64's precision.
+        return 1.0;
+    }
     if x < 0.5 {
         let x2 = x * x;
         let mut term = x;
@@ -346,7 +367,7 @@ mod tests {
         // the interval on both sides.
         for a in [0.0, 1.0, 100.0, 3e3, 1e4, 1e5, 6e5] {
             for b in [0.0, 1.0, -30.0, 200.0, 2e3, -1e4, 5e4] {
-                let got = ln_uniform_gaussian(a, b, half);
+                let got = ln_uniform_gaussian_scaled(a, b, half, 1.0);
                 let want = quadrature(a, b, half);
                 let tol = if a * half * half < 0.02 { 1e-4 } else { 1e-6 };
                 assert!(
@@ -355,7 +376,12 @@ mod tests {
                 );
             }
         }
-        assert_eq!(ln_uniform_gaussian(5.0, 3.0, 0.0), 0.0);
+        assert_eq!(ln_uniform_gaussian_scaled(5.0, 3.0, 0.0, 1.0), 0.0);
+        // The scale is the logarithm's own.
+        for (a, b) in [(0.0, 1.0), (1e4, 2e3), (6e5, 5e4)] {
+            let shifted = ln_uniform_gaussian_scaled(a, b, half, 0.3) - 0.3f64.ln();
+            assert!((shifted - quadrature(a, b, half)).abs() < 1e-6);
+        }
     }
 
     #[test]
@@ -378,8 +404,12 @@ mod tests {
             let dt = -8.0 * sd + i as f64 * h;
             let density = (-0.5 * dt * dt / prior.var_dtheta).exp()
                 / (std::f64::consts::TAU * prior.var_dtheta).sqrt();
-            let inner = ln_uniform_gaussian(sums.a_yy, sums.b_y - sums.a_yt * dt, prior.half_dy)
-                + sums.b_t * dt
+            let inner = ln_uniform_gaussian_scaled(
+                sums.a_yy,
+                sums.b_y - sums.a_yt * dt,
+                prior.half_dy,
+                1.0,
+            ) + sums.b_t * dt
                 - 0.5 * sums.a_tt * dt * dt;
             terms.push(inner + density.ln());
         }
