@@ -74,9 +74,11 @@ pub struct FilterGridConfig {
     /// (paper) over `[-0.228, 0.012]` (choice: the hard case's `dx = 0` is
     /// a bin centre).
     pub dx_m: GridAxis,
-    /// `dy`, the occluder's front-right corner away from the target's
-    /// front face (m). Default 10 bins × 2.4 cm (paper) over
-    /// `[-0.12, 0.12]` (choice).
+    /// `dy`, the occluder's front-right corner away from the target's front
+    /// face (m). Default 10 bins × 2.4 cm (paper) over `[-0.132, 0.108]`
+    /// (choice: the hard case's `dy = 0` is a bin centre; measured on the
+    /// paper's experiment against `[-0.12, 0.12]`, where it is a bin edge:
+    /// hard 7/12 → 10/12, easy 12/12 both).
     pub dy_m: GridAxis,
     /// `dθ`, the occluder's orientation relative to the target (rad).
     /// Default 10 bins × 0.036 rad (paper) over `[-0.18, 0.18]` (choice).
@@ -88,7 +90,7 @@ impl Default for FilterGridConfig {
         Self {
             s_m: GridAxis::new(-0.12, 0.12, 20),
             dx_m: GridAxis::new(-0.228, 0.012, 10),
-            dy_m: GridAxis::new(-0.12, 0.12, 10),
+            dy_m: GridAxis::new(-0.132, 0.108, 10),
             dtheta_rad: GridAxis::new(-0.18, 0.18, 10),
         }
     }

@@ -194,7 +194,7 @@ const DOCS: &[(&str, &str)] = &[
     ),
     (
         "scenario.filter.grid.dy_m",
-        "`dy`, the occluder's front-right corner away from the target's front face (m). Default 10 bins × 2.4 cm (paper) over `[-0.12, 0.12]` (choice).",
+        "`dy`, the occluder's front-right corner away from the target's front face (m). Default 10 bins × 2.4 cm (paper) over `[-0.132, 0.108]` (choice: the hard case's `dy = 0` is a bin centre; measured against `[-0.12, 0.12]`: hard 7/12 → 10/12).",
     ),
     (
         "scenario.filter.grid.dtheta_rad",
