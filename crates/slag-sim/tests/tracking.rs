@@ -333,6 +333,19 @@ fn may_move_never_hides_a_push() -> Result<(), SimError> {
     Ok(())
 }
 
+/// A pressed pair of nominal-size boxes, front faces on one line (the
+/// occluder's corner 2 mm left of the target's), and its world.
+fn flush_scene() -> Result<(TrueScene, PhysicsWorld), SimError> {
+    let config = ScenarioConfig::default();
+    let nominal = config.filter.nominal_size(&config);
+    let target = BoxPose::target(Point2::new(0.02, 0.36), 0.05);
+    let e1 = Vector2::new(0.05f64.cos(), 0.05f64.sin());
+    let occluder = BoxPose::occluder(target.corner - 0.002 * e1, 0.05);
+    let scene = common::scene(target, nominal, occluder, nominal);
+    let world = common::world(&scene)?;
+    Ok((scene, world))
+}
+
 /// Where the occluder's front face is flush with the target's (the hard
 /// case's pressed boxes), a scan cannot tell where one box ends and the
 /// other begins: moving both corners together along the face (the unknown
@@ -344,14 +357,7 @@ fn may_move_never_hides_a_push() -> Result<(), SimError> {
 /// (only the grid's batch remembers scans).
 #[test]
 fn a_flush_occluder_leaves_the_target_corner_unobserved() -> Result<(), SimError> {
-    let nominal = ScenarioConfig::default()
-        .filter
-        .nominal_size(&ScenarioConfig::default());
-    let target = BoxPose::target(Point2::new(0.02, 0.36), 0.05);
-    let e1 = Vector2::new(0.05f64.cos(), 0.05f64.sin());
-    let occluder = BoxPose::occluder(target.corner - 0.002 * e1, 0.05);
-    let scene = common::scene(target, nominal, occluder, nominal);
-    let world = common::world(&scene)?;
+    let (scene, world) = flush_scene()?;
     let tip = tip_of(&world);
     let z = world.noiseless_scan().ranges;
     let spread_of = |offset: OccluderOffset| -> Result<f64, SimError> {
@@ -397,13 +403,7 @@ fn a_flush_occluder_leaves_the_target_corner_unobserved() -> Result<(), SimError
 #[ignore = "known failure, issue 3: the belief concentrates on s bin 13 (0.82)"]
 #[test]
 fn a_flush_occluder_keeps_the_belief_over_the_corner_spread() -> Result<(), SimError> {
-    let default = ScenarioConfig::default();
-    let nominal = default.filter.nominal_size(&default);
-    let target = BoxPose::target(Point2::new(0.02, 0.36), 0.05);
-    let e1 = Vector2::new(0.05f64.cos(), 0.05f64.sin());
-    let occluder = BoxPose::occluder(target.corner - 0.002 * e1, 0.05);
-    let scene = common::scene(target, nominal, occluder, nominal);
-    let world = common::world(&scene)?;
+    let (scene, world) = flush_scene()?;
     let tip = tip_of(&world);
     let marginal = |offset: OccluderOffset| -> Result<Vec<f64>, SimError> {
         let mut config = ScenarioConfig::default();

@@ -309,8 +309,17 @@ pub(crate) fn erfc(x: f64) -> f64 {
         // with subnormal numbers.
         return if x >= 0.0 { 0.0 } else { 2.0 };
     }
+    let ans = erfc_fit(z, -z * z);
+    if x >= 0.0 { ans } else { 2.0 - ans }
+}
+
+/// The fit `t·exp(shift + P(t))`, `t = 1/(1 + z/2)`, with Numerical
+/// Recipes' Chebyshev coefficients, for `z ≥ 0`: `erfc(z)` with `shift =
+/// −z²`, the scaled `e^{z²} erfc(z)` with `shift = 0`.
+#[inline]
+pub(crate) fn erfc_fit(z: f64, shift: f64) -> f64 {
     let t = 1.0 / (1.0 + 0.5 * z);
-    let poly = -z * z - 1.265_512_23
+    let poly = shift - 1.265_512_23
         + t * (1.000_023_68
             + t * (0.374_091_96
                 + t * (0.096_784_18
@@ -318,8 +327,7 @@ pub(crate) fn erfc(x: f64) -> f64 {
                         + t * (0.278_868_07
                             + t * (-1.135_203_98
                                 + t * (1.488_515_87 + t * (-0.822_152_23 + t * 0.170_872_77))))))));
-    let ans = t * poly.exp();
-    if x >= 0.0 { ans } else { 2.0 - ans }
+    t * poly.exp()
 }
 
 #[cfg(test)]

@@ -52,7 +52,7 @@
 //! scans is `F(ΣS)`, the marginal of all of them, with one Occam factor in
 //! all (a Rao–Blackwellised histogram filter).
 
-use super::beam::erfc;
+use super::beam::{erfc, erfc_fit};
 
 /// The five sums `A_yy, A_yθ, A_θθ, B_y, B_θ` of one cell (see the module
 /// documentation), in units of `1/σ²`.
@@ -320,16 +320,7 @@ fn erfcx(x: f64) -> f64 {
     if z < 1.0 {
         return (z * z).exp() * erfc(z);
     }
-    let t = 1.0 / (1.0 + 0.5 * z);
-    let poly = -1.265_512_23
-        + t * (1.000_023_68
-            + t * (0.374_091_96
-                + t * (0.096_784_18
-                    + t * (-0.186_288_06
-                        + t * (0.278_868_07
-                            + t * (-1.135_203_98
-                                + t * (1.488_515_87 + t * (-0.822_152_23 + t * 0.170_872_77))))))));
-    t * poly.exp()
+    erfc_fit(z, 0.0)
 }
 
 #[cfg(test)]
