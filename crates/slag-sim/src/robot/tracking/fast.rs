@@ -1015,16 +1015,10 @@ pub(crate) fn log_likelihoods(
                     let paired = occ.both(&target, i, m, offset, &mut delta);
                     let corrected = delta != OffsetSums::default();
                     let factor = match (prior, memory.as_deref_mut()) {
-                        (Some(p), Some(mem)) => mem.observe(
-                            p,
-                            cell,
-                            &if corrected {
-                                sums.plus(&delta, 1.0)
-                            } else {
-                                sums
-                            },
-                        ),
-                        (Some(p), None) if corrected => p.ln_factor(&sums.plus(&delta, 1.0)),
+                        (Some(p), Some(mem)) => {
+                            mem.observe(p, cell, &if corrected { sums.plus(&delta) } else { sums })
+                        }
+                        (Some(p), None) if corrected => p.ln_factor(&sums.plus(&delta)),
                         _ => o_factor,
                     };
                     let value = target.ll[i] + o_ll + paired + factor;

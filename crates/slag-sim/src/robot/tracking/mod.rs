@@ -174,8 +174,7 @@ impl BoxTracking {
                 &grid,
                 config.filter.beam.bin_width_spread,
                 config.filter.beam.profile_box_widths,
-                config.filter.beam.bin_width_spread
-                    && config.filter.beam.occluder_offset != OccluderOffset::PerRay,
+                config.filter.beam.occluder_offset != OccluderOffset::PerRay,
             ),
             beam: BeamParams::new(config),
             laser,

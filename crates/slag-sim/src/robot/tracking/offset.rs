@@ -78,15 +78,15 @@ impl OffsetSums {
         self.b_t += s * e * g_t;
     }
 
-    /// `self + sign · other`.
+    /// `self + other`.
     #[inline]
-    pub fn plus(&self, other: &OffsetSums, sign: f64) -> OffsetSums {
+    pub fn plus(&self, other: &OffsetSums) -> OffsetSums {
         OffsetSums {
-            a_yy: self.a_yy + sign * other.a_yy,
-            a_yt: self.a_yt + sign * other.a_yt,
-            a_tt: self.a_tt + sign * other.a_tt,
-            b_y: self.b_y + sign * other.b_y,
-            b_t: self.b_t + sign * other.b_t,
+            a_yy: self.a_yy + other.a_yy,
+            a_yt: self.a_yt + other.a_yt,
+            a_tt: self.a_tt + other.a_tt,
+            b_y: self.b_y + other.b_y,
+            b_t: self.b_t + other.b_t,
         }
     }
 }
@@ -127,7 +127,7 @@ impl OffsetMemory {
         let (Some(sums), Some(ln_f)) = (self.sums.get_mut(cell), self.ln_f.get_mut(cell)) else {
             return prior.ln_factor(scan);
         };
-        *sums = sums.plus(scan, 1.0);
+        *sums = sums.plus(scan);
         let next = prior.ln_factor(sums);
         let increment = next - *ln_f;
         *ln_f = next;

@@ -54,7 +54,7 @@ impl BoxFaces {
         let width = |j: usize| grid.widths().get(j).copied().unwrap_or(0.0);
         let var = |j: usize| {
             if bin_spread {
-                grid.widths().get(j).map_or(0.0, |h| h * h / 12.0)
+                width(j) * width(j) / 12.0
             } else {
                 0.0
             }
