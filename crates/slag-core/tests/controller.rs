@@ -11,7 +11,7 @@ use slag_core::model::{ActionBounds, Dynamics, Observation, StateLayout};
 use slag_core::nlp::SqpStatus;
 use slag_core::planner::{
     Controller, ControllerSettings, DivergenceTest, Measurement, NoObserver, Observer, Plan,
-    PlanEnd, Planner, UpdateEvent, World,
+    PlanEnd, Planner, ReplanHorizon, UpdateEvent, World,
 };
 use slag_core::{Error, Result};
 
@@ -98,6 +98,69 @@ fn observer_sees_every_plan_and_update() {
     assert_eq!(rec.plans, outcome.plans);
     assert_eq!(rec.ends.len(), outcome.plans);
     assert_eq!(rec.updates, (1..=outcome.updates).collect::<Vec<_>>());
+}
+
+/// Each plan's length and how many of its actions ran.
+#[derive(Default)]
+struct Lengths {
+    planned: Vec<usize>,
+    executed: Vec<usize>,
+}
+impl Observer<HistogramBelief> for Lengths {
+    fn on_plan(&mut self, _index: usize, plan: &Plan<HistogramBelief>) {
+        self.planned.push(plan.actions().len());
+    }
+    fn on_plan_end(&mut self, _index: usize, _end: PlanEnd, steps: usize) {
+        self.executed.push(steps);
+    }
+}
+
+impl Observer<ParticleBelief> for Lengths {}
+
+/// With the fixed policy every plan has `T − 1` actions; with the
+/// shrinking one a re-plan gets what is left of the last full plan's
+/// `T − 1` (never fewer than `min_actions`, else a full plan): checked
+/// plan by plan against the executed counts, on trials that do re-plan.
+#[test]
+fn shrinking_horizon_keeps_the_last_full_plans_deadline() {
+    let full = trial_settings().planner.horizon - 1;
+    let min_actions = 3;
+    let mut shrunk = 0;
+    for seed in 0..12 {
+        let mut fixed = Lengths::default();
+        step_edge::run_trial_observed(BeliefKind::Histogram, seed, &trial_settings(), &mut fixed)
+            .unwrap();
+        assert!(
+            fixed.planned.iter().all(|n| *n == full),
+            "{:?}",
+            fixed.planned
+        );
+
+        let mut settings = trial_settings();
+        settings.replan_horizon = ReplanHorizon::Shrinking { min_actions };
+        let mut rec = Lengths::default();
+        step_edge::run_trial_observed(BeliefKind::Histogram, seed, &settings, &mut rec).unwrap();
+        assert_eq!(rec.planned[0], full);
+        let mut since_full = 0;
+        for i in 1..rec.planned.len() {
+            since_full += rec.executed[i - 1];
+            let left = full.saturating_sub(since_full);
+            let expected = if left >= min_actions && left < full {
+                shrunk += 1;
+                left
+            } else {
+                since_full = 0;
+                full
+            };
+            assert_eq!(
+                rec.planned[i],
+                expected,
+                "seed {seed}: {rec:?}",
+                rec = (&rec.planned, &rec.executed)
+            );
+        }
+    }
+    assert!(shrunk > 0, "no trial re-planned before its deadline");
 }
 
 /// A world that misbehaves in a chosen way.
@@ -251,6 +314,10 @@ fn bad_settings_name_the_field() {
             "divergence.threshold",
         ),
         (Box::new(|s| s.max_updates = 0), "max_updates"),
+        (
+            Box::new(|s| s.replan_horizon = ReplanHorizon::Shrinking { min_actions: 0 }),
+            "replan_horizon.min_actions",
+        ),
     ];
     for (mutate, field) in cases {
         let mut settings = trial_settings();

@@ -148,3 +148,27 @@ fn from_toml_str_validates() {
         Some("laser.noise_sigma_m")
     );
 }
+
+/// The re-plan horizon policy is written as a table in the printed
+/// configuration; a bad `min_actions` is an error naming the dotted field.
+#[test]
+fn replan_horizon_reads_from_its_table() -> Result<(), SimError> {
+    use slag_core::planner::ReplanHorizon;
+    use slag_sim::trial::TrialConfig;
+    let text = "[planner.controller.replan_horizon]\npolicy = \"shrinking\"\nmin_actions = 5\n";
+    let config = TrialConfig::from_toml_str(text)?;
+    assert_eq!(
+        config.planner.controller.replan_horizon,
+        ReplanHorizon::Shrinking { min_actions: 5 }
+    );
+    assert_eq!(
+        TrialConfig::default().planner.controller.replan_horizon,
+        ReplanHorizon::Fixed
+    );
+    let zero = TrialConfig::from_toml_str(&text.replace('5', "0"));
+    assert_eq!(
+        zero.err().as_ref().and_then(SimError::field),
+        Some("planner.controller.replan_horizon.min_actions")
+    );
+    Ok(())
+}

@@ -396,10 +396,23 @@ fn a_flush_occluder_leaves_the_target_corner_unobserved() -> Result<(), SimError
 /// `per_scan` put 1.00 and 0.98 in one bin and `across_scans` spread the
 /// belief (largest bin 0.46); with the default bins (`dy = 0` a bin centre,
 /// which took the hard trials from 7/12 to 10/12) `per_ray` gives 0.77,
-/// `per_scan` 0.80 and `across_scans` 0.82 in bin 13: the remembered offset
-/// factor grows with the occluder's share of the face (≈ 1 nat per scan
-/// between bins 6 and 15 at `dθ = +0.018`, the truth's `dθ = 0` being a bin
-/// edge).
+/// `per_scan` 0.80 and `across_scans` 0.82 in bin 13.
+///
+/// Cause (measured 2026-12-17 on these 30 scans, cells `dx = 0`, `dy = 0`,
+/// `dθ = ±0.018`): the exact cell likelihood — the sharp model integrated
+/// over the cell by quadrature — is flat in `s` to 0.3 nats over bins
+/// 6–16, and so is the offset bound: against a quadrature of the
+/// linearised mixture it is within 0.6 nats at every `s`. What is not flat
+/// is the per-ray spread of the two *corners* along the face (`s` and `s +
+/// dx` spread independently on every ray): a ray near the pressed corners
+/// is given a gap between the boxes with some probability, scan after scan,
+/// and how many rays fall there changes with `s` (±3–7 nats alternating
+/// between neighbouring bins after 30 scans). With that along-face spread
+/// turned off the test passes (largest bin 0.28, 11 bins above 2 %), but
+/// the 12 + 12 experiment then gives easy 11/12 and hard 8/12 (defaults:
+/// 12/12, 10/12); spreading only the target's corner, or only `s`, gives
+/// hard 6/12. The fix is to marginalise the corners' in-cell offsets once
+/// per cell and across scans, as the occluder's `dy`, `dθ` offset is.
 #[ignore = "known failure, issue 3: the belief concentrates on s bin 13 (0.82)"]
 #[test]
 fn a_flush_occluder_keeps_the_belief_over_the_corner_spread() -> Result<(), SimError> {

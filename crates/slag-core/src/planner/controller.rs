@@ -124,6 +124,8 @@ where
         let mut updates = 0;
         let mut plan_ends = Vec::new();
         let mut warm: Option<Vec<DVector<f64>>> = None;
+        // Actions executed since the last full plan began.
+        let mut since_full: Option<usize> = None;
         let termination = loop {
             if theta >= s.goal_probability {
                 break Termination::GoalReached;
@@ -136,13 +138,21 @@ where
             }
             let index = plan_ends.len();
             let samples = self.planner.draw_samples(&belief, known.as_slice(), rng)?;
-            let plan = self.planner.create_plan(
+            let (steps, full) = s.replan_horizon.next_actions(s.planner.horizon, since_full);
+            if full {
+                since_full = Some(0);
+            }
+            if let Some(w) = warm.as_mut() {
+                w.resize(steps, DVector::zeros(self.planner.dynamics.action_dim()));
+            }
+            let plan = self.planner.create_plan_with_horizon(
                 &belief,
                 samples,
                 warm.as_deref(),
                 s.goal_radius,
                 s.goal_probability,
                 with_kl,
+                steps + 1,
             )?;
             observer.on_plan(index, &plan);
             let actions = plan.actions().to_vec();
@@ -213,6 +223,7 @@ where
                 }
             }
             observer.on_plan_end(index, end, executed);
+            since_full = since_full.map(|done| done + executed);
             plan_ends.push(end);
             // Warm-start the next goal-directed solve with what is left of
             // this plan, padded with zero motion.

@@ -173,13 +173,14 @@ where
         &'s self,
         samples: &'s [DVector<f64>],
         goal: Option<&'s G>,
+        horizon: usize,
     ) -> DirTranRequest<'s, D, O, G> {
         DirTranRequest {
             dynamics: self.dynamics,
             observation: self.observation,
             goal,
             samples,
-            horizon: self.settings.horizon,
+            horizon,
             action_cost: self.settings.action_cost,
             transcription: self.settings.transcription,
             weight_form: self.settings.weight_form,
@@ -235,14 +236,45 @@ where
         omega: f64,
         with_nominal: bool,
     ) -> Result<Plan<F::Belief>> {
+        self.create_plan_with_horizon(
+            belief,
+            samples,
+            initial_actions,
+            radius,
+            omega,
+            with_nominal,
+            self.settings.horizon,
+        )
+    }
+
+    /// [`Planner::create_plan`] over `horizon` knots instead of the
+    /// settings' `T` (`horizon ≥ 2`; `initial_actions`, if given, must be
+    /// `horizon − 1` long).
+    #[allow(clippy::too_many_arguments)]
+    pub fn create_plan_with_horizon(
+        &self,
+        belief: &F::Belief,
+        samples: Vec<DVector<f64>>,
+        initial_actions: Option<&[DVector<f64>]>,
+        radius: f64,
+        omega: f64,
+        with_nominal: bool,
+        horizon: usize,
+    ) -> Result<Plan<F::Belief>> {
+        if horizon < 2 {
+            return Err(Error::invalid(
+                "horizon",
+                format!("need T ≥ 2 knots, got {horizon}"),
+            ));
+        }
         let layout = self.dynamics.layout();
-        let steps = self.settings.horizon - 1;
+        let steps = horizon - 1;
         let zeros = vec![DVector::zeros(self.dynamics.action_dim()); steps];
         let start = initial_actions.unwrap_or(&zeros);
-        let request = self.request(&samples, Some(self.goal));
+        let request = self.request(&samples, Some(self.goal), horizon);
         let mut goal_solve = solve_dirtran(&request, start)?;
         if let Some(seeds) = self.seeds {
-            for seed in seeds.seeds(&samples, self.settings.horizon) {
+            for seed in seeds.seeds(&samples, horizon) {
                 let candidate = solve_dirtran(&request, &seed)?;
                 let better = match (candidate.converged(), goal_solve.converged()) {
                     (true, false) => true,
@@ -283,7 +315,7 @@ where
         }
         if want_information {
             let warm = plan.solves[0].actions.clone();
-            let info = solve_dirtran(&self.request(&samples, None), &warm)?;
+            let info = solve_dirtran(&self.request(&samples, None, horizon), &warm)?;
             // Keep the goal-directed plan when the information plan failed
             // and the goal-directed one did not.
             let use_info = info.converged() || !plan.solves[0].converged();

@@ -119,6 +119,45 @@ impl Default for DivergenceTest {
     }
 }
 
+/// How long a re-plan's horizon is.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(tag = "policy", rename_all = "snake_case", deny_unknown_fields)]
+pub enum ReplanHorizon {
+    /// Every plan has the planner's horizon `T` (the paper's Algorithm 1).
+    #[default]
+    Fixed,
+    /// A plan made before the previous one ran out keeps its deadline: it
+    /// gets the `T − 1` actions of the last full plan minus those executed
+    /// since, but never fewer than `min_actions`; once fewer remain, the
+    /// next plan is a full one with a new deadline. A re-plan near the goal
+    /// then does not spread a short move over `T − 1` steps.
+    Shrinking {
+        /// The fewest actions of a shrunk plan (≥ 1).
+        min_actions: usize,
+    },
+}
+
+impl ReplanHorizon {
+    /// The number of actions of the next plan, for a planner horizon of
+    /// `horizon` knots, when `executed` actions have run since the last
+    /// full plan began (`None`: no plan yet). Also says whether the plan
+    /// is a full one (a new deadline).
+    pub fn next_actions(&self, horizon: usize, executed: Option<usize>) -> (usize, bool) {
+        let full = horizon.saturating_sub(1);
+        match (self, executed) {
+            (ReplanHorizon::Shrinking { min_actions }, Some(done)) => {
+                let left = full.saturating_sub(done);
+                if left >= *min_actions && left < full {
+                    (left, false)
+                } else {
+                    (full, true)
+                }
+            }
+            _ => (full, true),
+        }
+    }
+}
+
 /// Settings of the re-planning controller (Algorithm 1).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -139,6 +178,8 @@ pub struct ControllerSettings {
     pub max_updates: usize,
     /// Stop after this many plans (≥ 1). Default 50.
     pub max_plans: usize,
+    /// The horizon of re-plans. Default [`ReplanHorizon::Fixed`] (paper).
+    pub replan_horizon: ReplanHorizon,
 }
 
 impl Default for ControllerSettings {
@@ -151,6 +192,7 @@ impl Default for ControllerSettings {
             min_information: 0.05,
             max_updates: 500,
             max_plans: 50,
+            replan_horizon: ReplanHorizon::Fixed,
         }
     }
 }
@@ -201,6 +243,12 @@ impl ControllerSettings {
         }
         if self.max_plans == 0 {
             return Err(Error::invalid("max_plans", "need at least 1"));
+        }
+        if let ReplanHorizon::Shrinking { min_actions: 0 } = self.replan_horizon {
+            return Err(Error::invalid(
+                "replan_horizon.min_actions",
+                "need at least 1",
+            ));
         }
         Ok(())
     }

@@ -431,6 +431,14 @@ const DOCS: &[(&str, &str)] = &[
         "Whether the planning dynamics stop the tip at the target's front face. Default `false` (measured: with `true`, plans drive the tip into the face at no cost, and the real paddle, which is not stopped, pushes the target and spoils the belief's frame). With `false` the tip moves exactly as commanded, as the world's kinematic paddle does.",
     ),
     (
+        "planner.controller.replan_horizon",
+        "How long a re-plan's horizon is.",
+    ),
+    (
+        "planner.controller.replan_horizon.policy",
+        "`fixed`: every plan has `T − 1` actions (paper). `shrinking`: a plan made before the previous one ran out keeps the last full plan's deadline (its `T − 1` actions minus those executed since, at least `min_actions` (≥ 1, a key of this table with `shrinking` only); a full plan once fewer remain). To use it, set `policy = \"shrinking\"` and `min_actions = 5` in this table. Default `fixed` (measured on the 12 + 12 experiment: `shrinking` with `min_actions = 5` gives easy 12/12 at a median of 96 updates, fixed 113.5, but hard 4/12, fixed 10/12).",
+    ),
+    (
         "planner.controller.divergence",
         "When the executed belief has diverged from the plan's and it is re-planned.",
     ),

@@ -2,7 +2,7 @@
 
 use serde::{Deserialize, Serialize};
 use slag_core::nlp::SqpSettings;
-use slag_core::planner::{ControllerSettings, DivergenceTest, PlannerSettings};
+use slag_core::planner::{ControllerSettings, DivergenceTest, PlannerSettings, ReplanHorizon};
 
 use crate::error::SimError;
 use crate::robot::PlanningModelConfig;
@@ -60,6 +60,11 @@ impl Default for BoxPlannerConfig {
                 min_information: 0.05,
                 max_updates: 400,
                 max_plans: 40,
+                // Measured on the 12 + 12 experiment: `shrinking` with
+                // `min_actions = 5` gives easy 12/12 at a median of 96
+                // updates (fixed: 113.5) but hard 4/12 (fixed: 10/12), its
+                // re-plans reaching for a wrong corner before a push.
+                replan_horizon: ReplanHorizon::Fixed,
             },
             model: PlanningModelConfig::default(),
             action_repeat: 5,
