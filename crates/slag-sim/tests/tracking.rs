@@ -401,9 +401,11 @@ fn a_flush_occluder_leaves_the_target_corner_unobserved() -> Result<(), SimError
 /// Cause (measured 2026-12-17 on these 30 scans, cells `dx = 0`, `dy = 0`,
 /// `dθ = ±0.018`): the exact cell likelihood — the sharp model integrated
 /// over the cell by quadrature — is flat in `s` to 0.3 nats over bins
-/// 6–16, and so is the offset bound: against a quadrature of the
-/// linearised mixture it is within 0.6 nats at every `s`. What is not flat
-/// is the per-ray spread of the two *corners* along the face (`s` and `s +
+/// 6–16. The offset bound is not the cause: on a like scene (30 noisy
+/// expected scans) it is within 0.6 nats of a quadrature of the same
+/// linearised ray mixtures over those bins (1.7 at the grid's edge), and
+/// the mixtures themselves are not flat. What makes them uneven is the
+/// per-ray spread of the two *corners* along the face (`s` and `s +
 /// dx` spread independently on every ray): a ray near the pressed corners
 /// is given a gap between the boxes with some probability, scan after scan,
 /// and how many rays fall there changes with `s` (±3–7 nats alternating
