@@ -106,8 +106,11 @@ where
     /// is tested between plans, not during one: a goal-directed plan runs to
     /// its end, which puts the robot on the hypothesis's goal rather than on
     /// the edge of the goal ball (measured on step-edge: stopping mid-plan
-    /// ends trials ≈ r from the goal). `rng` draws the
-    /// samples; the run is a pure function of its inputs and `rng`'s state.
+    /// ends trials ≈ r from the goal). Every plan has the planner's `T`
+    /// knots unless `replan_horizon` shrinks re-plans to the last full
+    /// plan's deadline (see [`ReplanHorizon`](crate::planner::ReplanHorizon)).
+    /// `rng` draws the samples; the run is a pure function of its inputs and
+    /// `rng`'s state.
     pub fn run<W: World + ?Sized>(
         &self,
         mut belief: F::Belief,
