@@ -148,7 +148,16 @@ fn likelihood_surfaces_match_the_worlds_ranges() -> Result<(), SimError> {
 /// the two agree on every cell up to the scan's constant.
 #[test]
 fn fast_grid_path_matches_the_state_by_state_path() -> Result<(), SimError> {
-    let config = ScenarioConfig::default();
+    let mut without_corners = ScenarioConfig::default();
+    without_corners.filter.beam.corner_spread = false;
+    for config in [ScenarioConfig::default(), without_corners] {
+        fast_grid_path_matches_for(&config)?;
+    }
+    Ok(())
+}
+
+fn fast_grid_path_matches_for(config: &ScenarioConfig) -> Result<(), SimError> {
+    let config = config.clone();
     let grid = Arc::new(config.filter.grid.to_grid()?);
     for (contingency, seed) in [(Contingency::Easy, 3), (Contingency::Hard, 5)] {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
@@ -418,35 +427,64 @@ fn a_flush_occluder_leaves_the_target_corner_unobserved() -> Result<(), SimError
 #[ignore = "known failure, issue 3: the belief concentrates on s bin 13 (0.82)"]
 #[test]
 fn a_flush_occluder_keeps_the_belief_over_the_corner_spread() -> Result<(), SimError> {
-    let (scene, world) = flush_scene()?;
-    let tip = tip_of(&world);
-    let marginal = |offset: OccluderOffset| -> Result<Vec<f64>, SimError> {
-        let mut config = ScenarioConfig::default();
+    let config = ScenarioConfig::default();
+    let by = |offset: OccluderOffset| -> Result<Vec<f64>, SimError> {
+        let mut config = config.clone();
         config.filter.beam.occluder_offset = offset;
-        let grid = Arc::new(config.filter.grid.to_grid()?);
-        let model = BoxTracking::new(&config, true_line(&config, &scene))?;
-        let filter = HistogramFilter::new(model, grid.clone())?;
-        let mut belief = HistogramBelief::uniform(grid);
-        let mut rng = ChaCha8Rng::seed_from_u64(7);
-        for _ in 0..30 {
-            let z = world.scan(&mut rng).ranges;
-            filter.correct(&mut belief, &tip, &z)?;
-        }
-        let s = belief.marginal(0)?;
+        let s = flush_marginal_after_30_scans(&config)?;
         println!("{offset:?}: P(s) = {s:.2?}");
         Ok(s)
     };
-    let largest = |p: &[f64]| p.iter().copied().fold(0.0, f64::max);
     // For comparison (printed): the per-ray and per-scan accounts.
-    let per_ray = marginal(OccluderOffset::PerRay)?;
+    let per_ray = by(OccluderOffset::PerRay)?;
     println!("largest bin per ray: {}", largest(&per_ray));
-    marginal(OccluderOffset::PerScan)?;
+    by(OccluderOffset::PerScan)?;
     // Remembered across scans: should spread over several bins.
-    let across = marginal(OccluderOffset::AcrossScans)?;
-    let supported = across.iter().filter(|p| **p > 0.02).count();
-    assert!(
-        largest(&across) < 0.6 && supported >= 4,
-        "{across:?}: {supported} bins above 2 %"
-    );
+    assert_spread(&by(OccluderOffset::AcrossScans)?);
     Ok(())
+}
+
+/// The same test with the corners not spread along the faces
+/// (`filter.beam.corner_spread = false`), which removes the per-ray gaps
+/// between the pressed corners: the belief stays spread (measured: largest
+/// bin 0.28, 11 bins above 2 %).
+#[test]
+fn without_corner_spread_a_flush_occluder_keeps_the_belief_spread() -> Result<(), SimError> {
+    let mut config = ScenarioConfig::default();
+    config.filter.beam.corner_spread = false;
+    let s = flush_marginal_after_30_scans(&config)?;
+    println!("P(s) = {s:.2?}");
+    assert_spread(&s);
+    Ok(())
+}
+
+/// `P(s)` after thirty noisy scans of the flush scene from the start pose,
+/// through the histogram filter of `config`.
+fn flush_marginal_after_30_scans(config: &ScenarioConfig) -> Result<Vec<f64>, SimError> {
+    let (scene, world) = flush_scene()?;
+    let tip = tip_of(&world);
+    let grid = Arc::new(config.filter.grid.to_grid()?);
+    let model = BoxTracking::new(config, true_line(config, &scene))?;
+    let filter = HistogramFilter::new(model, grid.clone())?;
+    let mut belief = HistogramBelief::uniform(grid);
+    let mut rng = ChaCha8Rng::seed_from_u64(7);
+    for _ in 0..30 {
+        let z = world.scan(&mut rng).ranges;
+        filter.correct(&mut belief, &tip, &z)?;
+    }
+    Ok(belief.marginal(0)?)
+}
+
+fn largest(p: &[f64]) -> f64 {
+    p.iter().copied().fold(0.0, f64::max)
+}
+
+/// No bin above 0.6 and at least four above 2 %: the positions the unknown
+/// widths allow are not told apart.
+fn assert_spread(p: &[f64]) {
+    let supported = p.iter().filter(|v| **v > 0.02).count();
+    assert!(
+        largest(p) < 0.6 && supported >= 4,
+        "{p:.3?}: {supported} bins above 2 %"
+    );
 }

@@ -164,6 +164,36 @@ pub struct BeamConfig {
     /// `dy` and `dθ` bins is accounted for (see [`OccluderOffset`]).
     /// Default `across_scans` (choice; see the README's measurements).
     pub occluder_offset: OccluderOffset,
+    /// With `bin_width_spread`, whether a front face's end (a box's corner)
+    /// is spread along the face over the cell's `s` (target) and `s + dx`
+    /// (occluder) bins on every ray. Spread independently per ray, two
+    /// pressed corners leave rays near them a chance of a gap between the
+    /// boxes on every scan (measured on a flush scene: the belief over `s`
+    /// then settles on one bin; see `tests/tracking.rs`); `false` puts the
+    /// corners at the cell centre. Default `true` (measured, seeds 0–35:
+    /// `false` with `offset_memory_reset = "pushed_cells"` and 11 centred
+    /// `dθ` bins gives easy 34/36, hard 18/36, defaults 35/36, 20/36; the
+    /// belief before any box moves is much better calibrated, see the
+    /// README).
+    pub corner_spread: bool,
+    /// With `occluder_offset = "across_scans"`, which cells' remembered
+    /// offset evidence a push forgets: `all_cells` (any push clears every
+    /// cell) or `pushed_cells` (the cells the push moves and those their
+    /// mass lands in). Default `all_cells`.
+    pub offset_memory_reset: OffsetMemoryReset,
+}
+
+/// Which cells' remembered occluder-offset evidence a push forgets (see
+/// [`BeamConfig::offset_memory_reset`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum OffsetMemoryReset {
+    /// Every cell's, whenever any cell is pushed. Near the face the grid
+    /// always holds some cell whose occluder the paddle touches, so the
+    /// memory is then cleared on every step.
+    AllCells,
+    /// Only the pushed cells' and the cells their mass lands in.
+    PushedCells,
 }
 
 /// How a grid cell's occluder offset within its `dy` and `dθ` bins enters
@@ -200,6 +230,8 @@ impl Default for BeamConfig {
             likelihood_exponent: 1.0,
             profile_box_widths: true,
             occluder_offset: OccluderOffset::AcrossScans,
+            corner_spread: true,
+            offset_memory_reset: OffsetMemoryReset::AllCells,
         }
     }
 }

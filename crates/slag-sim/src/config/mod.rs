@@ -28,8 +28,8 @@ mod placement;
 pub use clearance::ANGLE_STEP_RAD as CLEARANCE_ANGLE_STEP_RAD;
 pub use control::ControlConfig;
 pub use filter::{
-    BeamConfig, FilterConfig, FilterGridConfig, GridAxis, OccluderOffset, ProcessNoiseConfig,
-    RansacConfig,
+    BeamConfig, FilterConfig, FilterGridConfig, GridAxis, OccluderOffset, OffsetMemoryReset,
+    ProcessNoiseConfig, RansacConfig,
 };
 pub use geometry::GeometryConfig;
 pub use interval::Interval;

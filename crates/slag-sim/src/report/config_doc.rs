@@ -233,6 +233,14 @@ const DOCS: &[(&str, &str)] = &[
         "How, with `bin_width_spread`, a cell's occluder offset within its `dy` and `dθ` bins enters the likelihood: `per_ray` (each occluder ray's range spread over the cell on its own: every ray the occluder explains pays the wider spread, which biases the belief toward the target where the faces are flush), `per_scan` (one shared unknown per scan, marginalised in closed form: its Occam factor is paid every scan) or `across_scans` (one unknown for every scan since the last push: each cell keeps its offset's posterior, a Rao–Blackwellised filter). Default `across_scans` (choice, measured).",
     ),
     (
+        "scenario.filter.beam.corner_spread",
+        "With `bin_width_spread`, whether a front face's end (a box's corner) is spread along the face over the cell's `s` (target) and `s + dx` (occluder) bins on every ray. Spread independently per ray, two pressed corners leave rays near them a chance of a gap between the boxes on every scan, and the belief over `s` settles on one bin of a flush pair; `false` puts the corners at the cell centre. Default `true` (measured, seeds 0–35: `false` with `offset_memory_reset = \"pushed_cells\"` and 11 centred `dθ` bins gives easy 34/36, hard 18/36, the defaults 35/36, 20/36, with a much better calibrated belief before any box moves; see the README).",
+    ),
+    (
+        "scenario.filter.beam.offset_memory_reset",
+        "With `occluder_offset = \"across_scans\"`, which cells' remembered offset evidence a push forgets: `all_cells` (any push clears every cell; near the face some cell's occluder is always touched, so the memory is then cleared on every step) or `pushed_cells` (the cells the push moves and those their mass lands in). Default `all_cells`.",
+    ),
+    (
         "scenario.filter.process_noise.s_m",
         "Along `s` (m). Default `0.0`: the target is assumed not pushed.",
     ),

@@ -86,7 +86,7 @@ use slag_core::model::StateLayout;
 use super::push::PushModel;
 use super::{BeliefGeometry, FrontLine, UNCERTAIN_DIM};
 use crate::SimError;
-use crate::config::{OccluderOffset, ScenarioConfig};
+use crate::config::{OccluderOffset, OffsetMemoryReset, ScenarioConfig};
 use crate::geometry::{BoxPose, BoxSize};
 use crate::laser::Laser;
 use beam::{BeamParams, RayReading};
@@ -142,6 +142,8 @@ pub struct BoxTracking {
     /// Each cell's occluder-offset posterior since the last push, with
     /// `filter.beam.occluder_offset = "across_scans"`.
     offsets: Option<SharedOffsetMemory>,
+    /// Which cells' offset memory a push forgets.
+    reset: OffsetMemoryReset,
 }
 
 impl BoxTracking {
@@ -175,6 +177,7 @@ impl BoxTracking {
                 config.filter.beam.bin_width_spread,
                 config.filter.beam.profile_box_widths,
                 config.filter.beam.occluder_offset != OccluderOffset::PerRay,
+                config.filter.beam.corner_spread,
             ),
             beam: BeamParams::new(config),
             laser,
@@ -189,6 +192,7 @@ impl BoxTracking {
             offsets: (config.filter.beam.bin_width_spread
                 && config.filter.beam.occluder_offset == OccluderOffset::AcrossScans)
                 .then(SharedOffsetMemory::default),
+            reset: config.filter.beam.offset_memory_reset,
         })
     }
 
@@ -284,6 +288,29 @@ impl BoxTracking {
         if let Some(offsets) = &self.offsets {
             offsets.invalidate();
         }
+    }
+
+    /// The cells whose centres bracket `w` on every axis (the `2⁴` a
+    /// multilinear splat of a point at `w` can reach), clamped to the grid.
+    fn splat_cells(&self, w: &[f64]) -> Vec<usize> {
+        let (lower, widths, bins) = (self.grid.lower(), self.grid.widths(), self.grid.bins());
+        let strides = self.grid.strides();
+        let mut cells = vec![0usize];
+        for d in 0..UNCERTAIN_DIM {
+            let t = ((w[d] - lower[d]) / widths[d] - 0.5).floor();
+            let last = bins[d] as f64 - 1.0;
+            let lo = t.clamp(0.0, last) as usize;
+            let hi = (t + 1.0).clamp(0.0, last) as usize;
+            let mut next = Vec::with_capacity(cells.len() * 2);
+            for c in &cells {
+                next.push(c + lo * strides[d]);
+                if hi != lo {
+                    next.push(c + hi * strides[d]);
+                }
+            }
+            cells = next;
+        }
+        cells
     }
 
     /// Whether `states` are exactly the grid's cell centres, in order (bit
@@ -412,8 +439,20 @@ impl TrackingModel for BoxTracking {
         match self.push.push(&self.geometry, uncertain, &before, &after) {
             Some(pushed) => {
                 out.copy_from_slice(&pushed);
-                if let Some(offsets) = &self.offsets {
-                    offsets.invalidate();
+                match (&self.offsets, self.reset) {
+                    (Some(offsets), OffsetMemoryReset::AllCells) => offsets.invalidate(),
+                    (Some(offsets), OffsetMemoryReset::PushedCells) => {
+                        // The cell pushed and the cells its mass lands in
+                        // (the process update splats it over the bins about
+                        // `out`) no longer hold the occluder their scans saw.
+                        let cells = self
+                            .grid
+                            .index_of(uncertain)
+                            .into_iter()
+                            .chain(self.splat_cells(out));
+                        offsets.forget_cells(cells);
+                    }
+                    (None, _) => {}
                 }
                 Ok(true)
             }
@@ -548,5 +587,92 @@ mod tests {
             .map(|(a, b)| (a - b).abs())
             .fold(0.0, f64::max);
         assert!(largest > 0.1, "memory changed nothing: {largest}");
+    }
+
+    /// With `offset_memory_reset = "pushed_cells"` a push forgets the
+    /// remembered scans of the cells it moves and of the cells their mass
+    /// lands in, and only those: every other cell's next factor is the one
+    /// given the earlier scan (as without the push), every forgotten cell's
+    /// the one of that scan alone.
+    #[test]
+    fn a_push_forgets_only_the_cells_it_touches() {
+        let mut config = ScenarioConfig::default();
+        config.filter.beam.offset_memory_reset = OffsetMemoryReset::PushedCells;
+        let line = FrontLine {
+            origin: Point2::new(0.0, 0.35),
+            angle_rad: 0.02,
+        };
+        let model = BoxTracking::new(&config, line).unwrap();
+        let tip = [0.01, 0.0];
+        let truth = [0.013, -0.02, 0.005, 0.03];
+        let base = model.expected_observation(&tip, &truth).unwrap();
+        let noisy = |phase: f64| -> Vec<f64> {
+            base.iter()
+                .enumerate()
+                .map(|(i, v)| {
+                    if *v < 1.0 {
+                        v + 0.008 * (i as f64 * 1.7 + phase).sin()
+                    } else {
+                        *v
+                    }
+                })
+                .collect()
+        };
+        let (z1, z2) = (noisy(0.0), noisy(2.0));
+        let n = model.grid().cell_count();
+        let states = model.centres.clone();
+        let batch = |z: &[f64]| {
+            let mut out = vec![0.0; n];
+            model
+                .log_likelihood_batch(&tip, &states, z, &mut out)
+                .unwrap();
+            out
+        };
+        // Given the first scan, and alone.
+        batch(&z1);
+        let given = batch(&z2);
+        model.forget_offsets();
+        let alone = batch(&z2);
+        // The first scan again, then a move that pushes some cells'
+        // occluders (those whose front face the tip crosses near the line).
+        model.forget_offsets();
+        batch(&z1);
+        let (before, after) = ([-0.05, 0.33], [-0.05, 0.355]);
+        let transition = Transition {
+            known_before: &before,
+            action: &[0.0, 0.0],
+            known_after: &after,
+        };
+        let mut touched = vec![false; n];
+        let mut out = [0.0; 4];
+        for (c, w) in states.chunks_exact(4).enumerate() {
+            if model.propagate(&transition, w, &mut out).unwrap() {
+                touched[c] = true;
+                for d in model.splat_cells(&out) {
+                    touched[d] = true;
+                }
+            }
+        }
+        let after_push = batch(&z2);
+        let forgotten = touched.iter().filter(|t| **t).count();
+        assert!(
+            forgotten > 0 && forgotten < n / 2,
+            "{forgotten} of {n} cells"
+        );
+        let differ = (0..n).filter(|&c| (given[c] - alone[c]).abs() > 1e-6);
+        let (mut kept, mut reset) = (0, 0);
+        for c in differ {
+            let want = if touched[c] { alone[c] } else { given[c] };
+            assert!(
+                (after_push[c] - want).abs() < 1e-9 * (1.0 + want.abs()),
+                "cell {c} (touched {}): {} vs {want}",
+                touched[c],
+                after_push[c]
+            );
+            kept += usize::from(!touched[c]);
+            reset += usize::from(touched[c]);
+        }
+        assert!(kept > 1000, "only {kept} remembering cells checked");
+        assert!(reset > 0, "no forgotten cell whose memory mattered");
     }
 }

@@ -115,6 +115,14 @@ impl OffsetMemory {
         }
     }
 
+    /// Forgets the scans recorded for `cell` (nothing if out of range).
+    pub fn forget_cell(&mut self, cell: usize) {
+        if let (Some(sums), Some(ln_f)) = (self.sums.get_mut(cell), self.ln_f.get_mut(cell)) {
+            *sums = OffsetSums::default();
+            *ln_f = 0.0;
+        }
+    }
+
     /// Records a scan's sums `scan` for `cell` (in range after
     /// [`OffsetMemory::ensure`]) and returns its predictive factor `ln
     /// F(S + s) − ln F(S)`.
@@ -161,6 +169,14 @@ impl SharedOffsetMemory {
     /// Marks the memory stale: the cells' occluders have moved.
     pub fn invalidate(&self) {
         self.stale.store(true, std::sync::atomic::Ordering::Relaxed);
+    }
+
+    /// Forgets the scans recorded for `cells` only.
+    pub fn forget_cells(&self, cells: impl IntoIterator<Item = usize>) {
+        let mut memory = self.lock();
+        for cell in cells {
+            memory.forget_cell(cell);
+        }
     }
 }
 

@@ -42,7 +42,8 @@ impl BoxFaces {
     /// their most favourable for its reading (see `Extent::given`). With
     /// `common_offset` (and `bin_spread`) the occluder's `dy` and `dθ`
     /// offsets within a cell are marginalised once per scan (see `offset`)
-    /// rather than spread over its front face's rays.
+    /// rather than spread over its front face's rays. Without
+    /// `corner_spread` the corners are not spread along the faces.
     pub fn new(
         line: &FrontLine,
         geometry: &GeometryConfig,
@@ -50,10 +51,11 @@ impl BoxFaces {
         bin_spread: bool,
         profile_widths: bool,
         common_offset: bool,
+        corner_spread: bool,
     ) -> Self {
         let width = |j: usize| grid.widths().get(j).copied().unwrap_or(0.0);
         let var = |j: usize| {
-            if bin_spread {
+            if bin_spread && (corner_spread || j > 1) {
                 width(j) * width(j) / 12.0
             } else {
                 0.0
