@@ -493,23 +493,14 @@ impl TrackingModel for BoxTracking {
 mod tests {
     use super::*;
 
-    /// Two scans from one pose through the grid's batch, which remembers
-    /// each cell's offset evidence, equal one scan of both scans' rays by
-    /// the state-by-state path: the predictive factors multiply into the
-    /// marginal of both scans. After `forget_offsets` (as after a push) a
-    /// scan is again one scan's.
-    #[test]
-    fn remembered_offsets_equal_one_scan_of_both_scans_rays() {
-        let config = ScenarioConfig::default();
-        assert_eq!(
-            config.filter.beam.occluder_offset,
-            OccluderOffset::AcrossScans
-        );
+    /// A model of `config` on a fixed line, a tip, and two scans of one
+    /// scene from it (expected ranges with different deterministic noise).
+    fn two_scans(config: &ScenarioConfig) -> (BoxTracking, [f64; 2], Vec<f64>, Vec<f64>) {
         let line = FrontLine {
             origin: Point2::new(0.0, 0.35),
             angle_rad: 0.02,
         };
-        let model = BoxTracking::new(&config, line).unwrap();
+        let model = BoxTracking::new(config, line).unwrap();
         let tip = [0.01, 0.0];
         let truth = [0.013, -0.02, 0.005, 0.03];
         let base = model.expected_observation(&tip, &truth).unwrap();
@@ -526,6 +517,22 @@ mod tests {
                 .collect()
         };
         let (z1, z2) = (noisy(0.0), noisy(2.0));
+        (model, tip, z1, z2)
+    }
+
+    /// Two scans from one pose through the grid's batch, which remembers
+    /// each cell's offset evidence, equal one scan of both scans' rays by
+    /// the state-by-state path: the predictive factors multiply into the
+    /// marginal of both scans. After `forget_offsets` (as after a push) a
+    /// scan is again one scan's.
+    #[test]
+    fn remembered_offsets_equal_one_scan_of_both_scans_rays() {
+        let config = ScenarioConfig::default();
+        assert_eq!(
+            config.filter.beam.occluder_offset,
+            OccluderOffset::AcrossScans
+        );
+        let (model, tip, z1, z2) = two_scans(&config);
         let n = model.grid().cell_count();
         let states = model.centres.clone();
         let (mut first, mut second, mut again) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
@@ -598,27 +605,7 @@ mod tests {
     fn a_push_forgets_only_the_cells_it_touches() {
         let mut config = ScenarioConfig::default();
         config.filter.beam.offset_memory_reset = OffsetMemoryReset::PushedCells;
-        let line = FrontLine {
-            origin: Point2::new(0.0, 0.35),
-            angle_rad: 0.02,
-        };
-        let model = BoxTracking::new(&config, line).unwrap();
-        let tip = [0.01, 0.0];
-        let truth = [0.013, -0.02, 0.005, 0.03];
-        let base = model.expected_observation(&tip, &truth).unwrap();
-        let noisy = |phase: f64| -> Vec<f64> {
-            base.iter()
-                .enumerate()
-                .map(|(i, v)| {
-                    if *v < 1.0 {
-                        v + 0.008 * (i as f64 * 1.7 + phase).sin()
-                    } else {
-                        *v
-                    }
-                })
-                .collect()
-        };
-        let (z1, z2) = (noisy(0.0), noisy(2.0));
+        let (model, tip, z1, z2) = two_scans(&config);
         let n = model.grid().cell_count();
         let states = model.centres.clone();
         let batch = |z: &[f64]| {
