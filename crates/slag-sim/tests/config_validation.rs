@@ -172,3 +172,19 @@ fn replan_horizon_reads_from_its_table() -> Result<(), SimError> {
     );
     Ok(())
 }
+
+/// The motion guard's probability must lie in `[0, 1)`.
+#[test]
+fn target_guard_probability_is_validated() {
+    use slag_sim::trial::TrialConfig;
+    for bad in ["1.0", "-0.1", "nan"] {
+        let text = format!("[planner]\ntarget_guard_probability = {bad}\n");
+        let result = TrialConfig::from_toml_str(&text);
+        assert_eq!(
+            result.err().as_ref().and_then(SimError::field),
+            Some("planner.target_guard_probability"),
+            "{bad}"
+        );
+    }
+    assert!(TrialConfig::from_toml_str("[planner]\ntarget_guard_probability = 0.05\n").is_ok());
+}

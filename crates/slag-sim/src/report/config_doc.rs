@@ -301,6 +301,10 @@ const DOCS: &[(&str, &str)] = &[
         "planner.seeds",
         "Start each goal-directed SQP from the straight, sweep and push templates as well. Default `true`.",
     ),
+    (
+        "planner.target_guard_probability",
+        "Guard the paddle's motion: a control step that would take the paddle past the target's fitted front line where the belief gives the target's face more than this probability under it is stopped at the line. `0 ≤ p < 1`; 0 (default) never guards. Measured on hard seeds 0–35 at 0.05: 17/36 succeed (unguarded 20/36) but failures of 10 cm or more fall from 10 to 6: the target is no longer shoved, and with the default filter's overconfident belief the needed push is often blocked instead.",
+    ),
     ("planner.controller.planner", "Settings of plan creation."),
     (
         "planner.controller.goal_radius",

@@ -28,6 +28,15 @@ pub struct BoxPlannerConfig {
     /// Start each goal-directed SQP from the straight, sweep and push
     /// templates as well. Default `true`.
     pub seeds: bool,
+    /// Guard the paddle's motion: a control step that would take the
+    /// paddle past the target's fitted front line where the belief gives
+    /// the target's face more than this probability under it is stopped
+    /// at the line (see `trial::guard`). `0 ≤ p < 1`; 0 (default) never
+    /// guards. Measured on hard seeds 0–35 at 0.05: 17/36 succeed
+    /// (unguarded 20/36) but failures of 10 cm or more fall from 10 to 6:
+    /// the target is no longer shoved, and with the default filter's
+    /// overconfident belief the needed push is often blocked instead.
+    pub target_guard_probability: f64,
 }
 
 impl Default for BoxPlannerConfig {
@@ -69,6 +78,7 @@ impl Default for BoxPlannerConfig {
             model: PlanningModelConfig::default(),
             action_repeat: 5,
             seeds: true,
+            target_guard_probability: 0.0,
         }
     }
 }
@@ -110,6 +120,13 @@ impl BoxPlannerConfig {
             return Err(SimError::invalid_config(
                 "planner.model.ray_noise_std_m",
                 format!("need a length > 0, got {}", m.ray_noise_std_m),
+            ));
+        }
+        let p = self.target_guard_probability;
+        if !(0.0..1.0).contains(&p) {
+            return Err(SimError::invalid_config(
+                "planner.target_guard_probability",
+                format!("need 0 ≤ p < 1, got {p}"),
             ));
         }
         Ok(())

@@ -9,6 +9,7 @@
 //! [`TrialSink`] as it is made (a live log).
 
 mod config;
+mod guard;
 mod record;
 mod result;
 mod sink;
@@ -198,6 +199,20 @@ pub fn run_trial_observed(
         &steps,
         sink,
     );
+    let p_max = config.planner.target_guard_probability;
+    if p_max > 0.0 {
+        let shared = std::rc::Rc::new(RefCell::new(Vec::new()));
+        recorder.share_s_marginal(shared.clone());
+        let axis = scenario.filter.grid.s_m;
+        world.set_guard(guard::TargetGuard::new(
+            &geometry.line,
+            scenario.geometry.paddle_width_m,
+            (axis.min, axis.bin_width()),
+            p_max,
+            scenario.control.dt_s,
+            shared,
+        ));
+    }
     recorder.start();
     recorder.record_initial(&belief, &model, known.as_slice(), &first)?;
     let mut planner_rng = stream(2);

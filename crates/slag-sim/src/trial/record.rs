@@ -77,6 +77,8 @@ pub(crate) struct Recorder<'a> {
     pub trace: Vec<UpdateRecord>,
     pub plans: Vec<PlanRecord>,
     hypothesis: Option<[f64; 4]>,
+    /// Where to share the latest belief's marginal over `s`, if anywhere.
+    latest_s: Option<std::rc::Rc<RefCell<Vec<f64>>>>,
 }
 
 impl<'a> Recorder<'a> {
@@ -97,7 +99,14 @@ impl<'a> Recorder<'a> {
             trace: Vec::new(),
             plans: Vec::new(),
             hypothesis: None,
+            latest_s: None,
         }
+    }
+
+    /// Shares each update's marginal over `s` in `cell` (the motion guard
+    /// reads it).
+    pub fn share_s_marginal(&mut self, cell: std::rc::Rc<RefCell<Vec<f64>>>) {
+        self.latest_s = Some(cell);
     }
 
     /// Time spent in the sink so far.
@@ -161,6 +170,11 @@ impl<'a> Recorder<'a> {
                     complete(&mut record, &self.geometry, Truth::Step(&truth));
                 }
             }
+        }
+        if let (Some(cell), Some(s)) = (&self.latest_s, record.marginals.first())
+            && let Ok(mut latest) = cell.try_borrow_mut()
+        {
+            latest.clone_from(s);
         }
         let started = Instant::now();
         self.sink.on_update(&record);

@@ -6,6 +6,7 @@ use nalgebra::{DVector, Point2, Vector2, dvector};
 use rand_chacha::ChaCha8Rng;
 use slag_core::planner::{Measurement, World};
 
+use super::guard::TargetGuard;
 use crate::geometry::BoxPose;
 use crate::world::PhysicsWorld;
 
@@ -42,6 +43,7 @@ pub struct BoxWorld {
     pub scans: Vec<Vec<f64>>,
     /// Time spent in physics and ray casting.
     pub physics_time: Duration,
+    guard: Option<TargetGuard>,
 }
 
 impl BoxWorld {
@@ -54,7 +56,13 @@ impl BoxWorld {
             truth: Vec::new(),
             scans: Vec::new(),
             physics_time: Duration::ZERO,
+            guard: None,
         }
+    }
+
+    /// Guards every control step's motion with `guard`.
+    pub(crate) fn set_guard(&mut self, guard: TargetGuard) {
+        self.guard = Some(guard);
     }
 
     /// The wrapped world (truth accessors for metrics).
@@ -98,7 +106,10 @@ impl World for BoxWorld {
             let start = Instant::now();
             let report = self
                 .world
-                .step(Vector2::new(u[0], u[1]))
+                .step(match &self.guard {
+                    Some(g) => g.clip(self.world.paddle_tip(), Vector2::new(u[0], u[1])),
+                    None => Vector2::new(u[0], u[1]),
+                })
                 .map_err(|e| slag_core::Error::model("world", e))?;
             self.physics_time += start.elapsed();
             let truth = self.world.truth();
