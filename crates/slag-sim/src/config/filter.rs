@@ -172,7 +172,7 @@ pub struct BeamConfig {
     /// then settles on one bin; see `tests/tracking.rs`); `false` puts the
     /// corners at the cell centre. Default `true` (measured, seeds 0–35:
     /// `false` with `offset_memory_reset = "pushed_cells"` and 11 centred
-    /// `dθ` bins gives easy 34/36, hard 18/36, defaults 35/36, 20/36; the
+    /// `dθ` bins gives easy 34/36, hard 20/36, defaults 35/36, 20/36; the
     /// belief before any box moves is much better calibrated, see the
     /// README).
     pub corner_spread: bool,

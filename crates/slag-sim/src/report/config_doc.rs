@@ -234,7 +234,7 @@ const DOCS: &[(&str, &str)] = &[
     ),
     (
         "scenario.filter.beam.corner_spread",
-        "With `bin_width_spread`, whether a front face's end (a box's corner) is spread along the face over the cell's `s` (target) and `s + dx` (occluder) bins on every ray. Spread independently per ray, two pressed corners leave rays near them a chance of a gap between the boxes on every scan, and the belief over `s` settles on one bin of a flush pair; `false` puts the corners at the cell centre. Default `true` (measured, seeds 0–35: `false` with `offset_memory_reset = \"pushed_cells\"` and 11 centred `dθ` bins gives easy 34/36, hard 18/36, the defaults 35/36, 20/36, with a much better calibrated belief before any box moves; see the README).",
+        "With `bin_width_spread`, whether a front face's end (a box's corner) is spread along the face over the cell's `s` (target) and `s + dx` (occluder) bins on every ray. Spread independently per ray, two pressed corners leave rays near them a chance of a gap between the boxes on every scan, and the belief over `s` settles on one bin of a flush pair; `false` puts the corners at the cell centre. Default `true` (measured, seeds 0–35: `false` with `offset_memory_reset = \"pushed_cells\"` and 11 centred `dθ` bins gives easy 34/36, hard 20/36, the defaults 35/36, 20/36, with a much better calibrated belief before any box moves; see the README).",
     ),
     (
         "scenario.filter.beam.offset_memory_reset",

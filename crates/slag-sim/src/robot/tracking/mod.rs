@@ -290,29 +290,6 @@ impl BoxTracking {
         }
     }
 
-    /// The cells whose centres bracket `w` on every axis (the `2⁴` a
-    /// multilinear splat of a point at `w` can reach), clamped to the grid.
-    fn splat_cells(&self, w: &[f64]) -> Vec<usize> {
-        let (lower, widths, bins) = (self.grid.lower(), self.grid.widths(), self.grid.bins());
-        let strides = self.grid.strides();
-        let mut cells = vec![0usize];
-        for d in 0..UNCERTAIN_DIM {
-            let t = ((w[d] - lower[d]) / widths[d] - 0.5).floor();
-            let last = bins[d] as f64 - 1.0;
-            let lo = t.clamp(0.0, last) as usize;
-            let hi = (t + 1.0).clamp(0.0, last) as usize;
-            let mut next = Vec::with_capacity(cells.len() * 2);
-            for c in &cells {
-                next.push(c + lo * strides[d]);
-                if hi != lo {
-                    next.push(c + hi * strides[d]);
-                }
-            }
-            cells = next;
-        }
-        cells
-    }
-
     /// Whether `states` are exactly the grid's cell centres, in order (bit
     /// for bit).
     fn is_grid(&self, states: &[f64]) -> bool {
@@ -449,7 +426,7 @@ impl TrackingModel for BoxTracking {
                             .grid
                             .index_of(uncertain)
                             .into_iter()
-                            .chain(self.splat_cells(out));
+                            .chain(self.grid.splat_support(out));
                         offsets.forget_cells(cells);
                     }
                     (None, _) => {}
@@ -635,7 +612,7 @@ mod tests {
         for (c, w) in states.chunks_exact(4).enumerate() {
             if model.propagate(&transition, w, &mut out).unwrap() {
                 touched[c] = true;
-                for d in model.splat_cells(&out) {
+                for d in model.grid().splat_support(&out) {
                     touched[d] = true;
                 }
             }

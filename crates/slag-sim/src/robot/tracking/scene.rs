@@ -55,12 +55,14 @@ impl BoxFaces {
     ) -> Self {
         let width = |j: usize| grid.widths().get(j).copied().unwrap_or(0.0);
         let var = |j: usize| {
-            if bin_spread && (corner_spread || j > 1) {
+            if bin_spread {
                 width(j) * width(j) / 12.0
             } else {
                 0.0
             }
         };
+        // The corners' spread along the faces: from the `s` and `dx` bins.
+        let along = |j: usize| if corner_spread { var(j) } else { 0.0 };
         Self {
             origin: line.origin,
             e1: line.along(),
@@ -76,12 +78,12 @@ impl BoxFaces {
             // say the side face reached it.)
             depth: Extent::uniform(geometry.box_depth_m.min, geometry.box_depth_m.max),
             target_spread: CellSpread {
-                along: var(0),
+                along: along(0),
                 normal: 0.0,
                 rotation: 0.0,
             },
             occluder_spread: CellSpread {
-                along: var(0) + var(1),
+                along: along(0) + along(1),
                 normal: var(2),
                 rotation: var(3),
             },
