@@ -188,3 +188,33 @@ fn target_guard_probability_is_validated() {
     }
     assert!(TrialConfig::from_toml_str("[planner]\ntarget_guard_probability = 0.05\n").is_ok());
 }
+
+#[test]
+fn flush_probability_is_validated() {
+    use slag_sim::trial::TrialConfig;
+    let field = |text: &str| {
+        TrialConfig::from_toml_str(text)
+            .err()
+            .as_ref()
+            .and_then(SimError::field)
+            .map(str::to_owned)
+    };
+    for bad in ["1.0", "-0.1", "nan"] {
+        let text = format!("[scenario.filter.beam]\nflush_probability = {bad}\n");
+        assert_eq!(
+            field(&text).as_deref(),
+            Some("filter.beam.flush_probability"),
+            "{bad}"
+        );
+    }
+    // It needs the shared offset the flush pose is a value of.
+    let per_ray =
+        "[scenario.filter.beam]\nflush_probability = 0.3\noccluder_offset = \"per_ray\"\n";
+    assert_eq!(
+        field(per_ray).as_deref(),
+        Some("filter.beam.flush_probability")
+    );
+    assert!(
+        TrialConfig::from_toml_str("[scenario.filter.beam]\nflush_probability = 0.3\n").is_ok()
+    );
+}

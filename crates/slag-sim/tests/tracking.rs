@@ -458,6 +458,62 @@ fn without_corner_spread_a_flush_occluder_keeps_the_belief_spread() -> Result<()
     Ok(())
 }
 
+/// Near the face of a pressed pair (the paddle 2 cm in front of it and
+/// 2 cm left of the seam, the laser 10 cm back, so the seam is in view on
+/// ~30 rays per scan) the scans still cannot say where the target's corner
+/// is: the belief must stay spread. Measured on these scans: the defaults
+/// put 0.98 in one bin 6 cm from the truth after 30 scans near the face;
+/// the README's best configuration (corners at the cell centre, 40 `s`
+/// bins, 11 centred `dθ` bins) keeps the largest bin at 0.23, and so does
+/// it with `flush_probability = 0.3` (0.18).
+#[test]
+fn near_the_face_the_finer_calibrated_filter_keeps_a_flush_pair_spread() -> Result<(), SimError> {
+    use slag_sim::config::{GridAxis, OffsetMemoryReset};
+    for flush in [0.0, 0.3] {
+        let mut config = ScenarioConfig::default();
+        config.filter.beam.corner_spread = false;
+        config.filter.beam.offset_memory_reset = OffsetMemoryReset::PushedCells;
+        config.filter.beam.flush_probability = flush;
+        config.filter.grid.dtheta_rad = GridAxis::new(-0.198, 0.198, 11);
+        config.filter.grid.s_m = GridAxis::new(-0.12, 0.12, 40);
+        config.validate()?;
+        let nominal = config.filter.nominal_size(&config);
+        let target = BoxPose::target(Point2::new(0.02, 0.36), 0.05);
+        let e1 = Vector2::new(0.05f64.cos(), 0.05f64.sin());
+        let e2 = Vector2::new(-e1.y, e1.x);
+        let occluder = BoxPose::occluder(target.corner, 0.05);
+        let scene = common::scene(target, nominal, occluder, nominal);
+        let mut world = common::world(&scene)?;
+        let grid = Arc::new(config.filter.grid.to_grid()?);
+        let model = BoxTracking::new(&config, true_line(&config, &scene))?;
+        let filter = HistogramFilter::new(model, grid.clone())?;
+        let mut belief = HistogramBelief::uniform(grid);
+        let mut rng = ChaCha8Rng::seed_from_u64(7);
+        for _ in 0..10 {
+            let z = world.scan(&mut rng).ranges;
+            filter.correct(&mut belief, &tip_of(&world), &z)?;
+        }
+        // Drive (without touching) to the pose in front of the seam.
+        let goal = scene.target.corner - 0.02 * e1 - 0.02 * e2;
+        for _ in 0..400 {
+            let d = goal - world.paddle_tip();
+            if d.norm() < 1e-3 {
+                break;
+            }
+            world.step(d * 10.0)?;
+        }
+        assert!((goal - world.paddle_tip()).norm() < 1e-3);
+        for _ in 0..30 {
+            let z = world.scan(&mut rng).ranges;
+            filter.correct(&mut belief, &tip_of(&world), &z)?;
+        }
+        let s = belief.marginal(0)?;
+        println!("flush {flush}: P(s) = {s:.2?}");
+        assert_spread(&s);
+    }
+    Ok(())
+}
+
 /// `P(s)` after thirty noisy scans of the flush scene from the start pose,
 /// through the histogram filter of `config`.
 fn flush_marginal_after_30_scans(config: &ScenarioConfig) -> Result<Vec<f64>, SimError> {

@@ -94,6 +94,18 @@ pub trait TrackingModel {
         Ok(true)
     }
 
+    /// Called by the histogram filter after a process update in which some
+    /// state moved: `moved_in[c]` is the mass cell `c` received from the
+    /// cells whose state [`TrackingModel::propagate`] moved (its own
+    /// included) and `mass[c]` its whole new mass, both before the process
+    /// noise's blur and on the same (unnormalised) scale. For a model that
+    /// keeps per-cell memory of past measurements (a Rao–Blackwellised
+    /// filter) and must forget it where a cell's mass is mostly new, not
+    /// wherever some moved state lands. Default: nothing.
+    fn cells_moved(&self, _moved_in: &[f64], _mass: &[f64]) -> Result<()> {
+        Ok(())
+    }
+
     /// Standard deviation of the process noise per uncertain component
     /// (added after [`TrackingModel::propagate`] when the world moved), or
     /// `None` for none. Default: `None`.

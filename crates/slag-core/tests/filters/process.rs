@@ -132,3 +132,65 @@ fn a_bin_far_below_the_mode_survives_motion_and_recovers() {
     }
     assert_eq!(belief.map_index(), 7);
 }
+
+/// A 1-D world in which only the states left of 0.5 move, by one bin to
+/// the right, and which records what the filter tells it of the move.
+struct HalfShift {
+    told: std::sync::Mutex<Option<(Vec<f64>, Vec<f64>)>>,
+}
+
+impl TrackingModel for HalfShift {
+    fn layout(&self) -> StateLayout {
+        StateLayout::new(0, 1)
+    }
+    fn expected_observation(&self, _: &[f64], x: &[f64]) -> slag_core::Result<DVector<f64>> {
+        Ok(DVector::from_column_slice(x))
+    }
+    fn log_likelihood(&self, _: &[f64], _: &[f64], _: &[f64]) -> slag_core::Result<f64> {
+        Ok(0.0)
+    }
+    fn propagate(&self, _: &Transition<'_>, x: &[f64], out: &mut [f64]) -> slag_core::Result<bool> {
+        if x[0] < 0.5 {
+            out[0] = x[0] + 0.1;
+            Ok(true)
+        } else {
+            Ok(false)
+        }
+    }
+    fn cells_moved(&self, moved_in: &[f64], mass: &[f64]) -> slag_core::Result<()> {
+        *self.told.lock().unwrap() = Some((moved_in.to_vec(), mass.to_vec()));
+        Ok(())
+    }
+}
+
+#[test]
+fn a_model_is_told_how_much_of_each_cells_mass_moved_in() {
+    // Ten bins of 0.1 on [0, 1], mass k + 1 in bin k: bins 0–4 move one
+    // bin right, bins 5–9 stay.
+    let grid = Arc::new(Grid::new(vec![0.0], vec![1.0], vec![10]).unwrap());
+    let mut belief = HistogramBelief::from_log_density(grid.clone(), |x| {
+        ((x[0] * 10.0 - 0.5).round() + 1.0).ln()
+    })
+    .unwrap();
+    let p = belief.probabilities().to_vec();
+    let model = HalfShift {
+        told: std::sync::Mutex::new(None),
+    };
+    let filter = HistogramFilter::new(model, grid).unwrap();
+    assert!(filter.predict(&mut belief, &moved_by(&[0.0])).unwrap());
+    let (moved_in, mass) = filter.model().told.lock().unwrap().clone().unwrap();
+    for k in 0..10 {
+        // Bin k receives bin k − 1's mass if that moved, and keeps its own
+        // if it stayed.
+        let from_left = if (1..=5).contains(&k) { p[k - 1] } else { 0.0 };
+        let stayed = if k >= 5 { p[k] } else { 0.0 };
+        assert!(
+            (moved_in[k] - from_left).abs() < 1e-12,
+            "bin {k}: {moved_in:?}"
+        );
+        assert!(
+            (mass[k] - from_left - stayed).abs() < 1e-12,
+            "bin {k}: {mass:?}"
+        );
+    }
+}

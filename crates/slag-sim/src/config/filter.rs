@@ -181,6 +181,15 @@ pub struct BeamConfig {
     /// cell) or `pushed_cells` (the cells the push moves and those their
     /// mass lands in). Default `all_cells`.
     pub offset_memory_reset: OffsetMemoryReset,
+    /// With `bin_width_spread` and a shared occluder offset (`per_scan` or
+    /// `across_scans`), the prior probability, in `[0, 1)`, that the
+    /// occluder is exactly flush with the target (aligned, at the same
+    /// depth: a pair pushed together) in the cells whose `dy` and `dθ`
+    /// bins hold that pose. `0` integrates the offset uniformly over every
+    /// cell: a flush occluder the scans pin down then pays an Occam factor
+    /// that the cells putting the occluder out of view do not, and near
+    /// the face the belief moves to those. Default `0.0` (off).
+    pub flush_probability: f64,
 }
 
 /// Which cells' remembered occluder-offset evidence a push forgets (see
@@ -232,6 +241,7 @@ impl Default for BeamConfig {
             occluder_offset: OccluderOffset::AcrossScans,
             corner_spread: true,
             offset_memory_reset: OffsetMemoryReset::AllCells,
+            flush_probability: 0.0,
         }
     }
 }
@@ -403,6 +413,21 @@ impl FilterConfig {
             return Err(SimError::invalid_config(
                 "filter.beam.likelihood_exponent",
                 format!("must lie in (0, 1], got {gamma}"),
+            ));
+        }
+
+        let flush = beam.flush_probability;
+        if !(0.0..1.0).contains(&flush) {
+            return Err(SimError::invalid_config(
+                "filter.beam.flush_probability",
+                format!("must lie in [0, 1), got {flush}"),
+            ));
+        }
+        if flush > 0.0 && (!beam.bin_width_spread || beam.occluder_offset == OccluderOffset::PerRay)
+        {
+            return Err(SimError::invalid_config(
+                "filter.beam.flush_probability",
+                "needs bin_width_spread = true and occluder_offset = \"per_scan\" or \"across_scans\"",
             ));
         }
 

@@ -241,6 +241,10 @@ const DOCS: &[(&str, &str)] = &[
         "With `occluder_offset = \"across_scans\"`, which cells' remembered offset evidence a push forgets: `all_cells` (any push clears every cell; near the face some cell's occluder is always touched, so the memory is then cleared on every step) or `pushed_cells` (the cells the push moves and those their mass lands in). Default `all_cells`.",
     ),
     (
+        "scenario.filter.beam.flush_probability",
+        "With `bin_width_spread` and a shared occluder offset (`per_scan` or `across_scans`), the prior probability, in `[0, 1)`, that the occluder is exactly flush with the target (aligned, at the same depth: a pair pushed together) in the cells whose `dy` and `dθ` bins hold that pose. `0` integrates the offset uniformly over every cell: a flush occluder the scans pin down then pays an Occam factor that the cells putting the occluder out of view do not, and near the face the belief moves to those. Default `0.0` (off).",
+    ),
+    (
         "scenario.filter.process_noise.s_m",
         "Along `s` (m). Default `0.0`: the target is assumed not pushed.",
     ),

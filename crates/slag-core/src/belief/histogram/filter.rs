@@ -87,6 +87,8 @@ struct Scratch {
     moved: Vec<f64>,
     mass: Vec<f64>,
     spare: Vec<f64>,
+    /// The mass of the cells whose state moved (zero elsewhere).
+    carried: Vec<f64>,
     splat: SplatScratch,
     /// Log-likelihood of every cell.
     ll: Vec<f64>,
@@ -164,13 +166,17 @@ impl<M: TrackingModel> HistogramFilter<M> {
         s.moved.clear();
         s.moved.extend_from_slice(&self.centres);
         let mut any_moved = false;
-        for (centre, out) in self
+        s.carried.clear();
+        s.carried.resize(n, 0.0);
+        for ((centre, out), (carried, &p)) in self
             .centres
             .chunks_exact(d)
             .zip(s.moved.chunks_exact_mut(d))
+            .zip(s.carried.iter_mut().zip(&belief.p))
         {
             if self.model.propagate(transition, centre, out)? {
                 any_moved = true;
+                *carried = p;
             }
         }
         if !any_moved {
@@ -192,6 +198,17 @@ impl<M: TrackingModel> HistogramFilter<M> {
             &mut s.mass,
             &mut s.splat,
         );
+        // The same splat of the moved cells' mass alone (the cutoff as
+        // above, so that `moved_in ≤ mass` cell by cell).
+        splat(
+            &self.grid,
+            &s.moved,
+            &s.carried,
+            cutoff,
+            &mut s.spare,
+            &mut s.splat,
+        );
+        self.model.cells_moved(&s.spare, &s.mass)?;
         if let Some(std) = self.model.process_noise_std() {
             if s.noise.as_ref().is_none_or(|(cached, _)| *cached != std) {
                 let kernels = blur_kernels(&self.grid, &std)?;

@@ -1002,11 +1002,12 @@ pub(crate) fn log_likelihoods(
                 occ.ray(&occ_faces, r, even, &rays.readings[r], prior.is_some());
             }
             let offset = prior.map(|_| (&occ_faces[0], rays));
+            let flush = prior.and_then(|p| p.flush_offset(dy, dtheta));
             for (m, pairs) in layout.pairs.iter().enumerate() {
                 let o_ll = occ.log_likelihood(m);
                 let sums = occ.sums[m];
                 let o_factor = match (prior, &memory) {
-                    (Some(p), None) => p.ln_factor(&sums),
+                    (Some(p), None) => p.ln_factor_in(&sums, flush),
                     _ => 0.0,
                 };
                 for &(i, j) in pairs {
@@ -1015,10 +1016,13 @@ pub(crate) fn log_likelihoods(
                     let paired = occ.both(&target, i, m, offset, &mut delta);
                     let corrected = delta != OffsetSums::default();
                     let factor = match (prior, memory.as_deref_mut()) {
-                        (Some(p), Some(mem)) => {
-                            mem.observe(p, cell, &if corrected { sums.plus(&delta) } else { sums })
-                        }
-                        (Some(p), None) if corrected => p.ln_factor(&sums.plus(&delta)),
+                        (Some(p), Some(mem)) => mem.observe(
+                            p,
+                            cell,
+                            &if corrected { sums.plus(&delta) } else { sums },
+                            flush,
+                        ),
+                        (Some(p), None) if corrected => p.ln_factor_in(&sums.plus(&delta), flush),
                         _ => o_factor,
                     };
                     let value = target.ll[i] + o_ll + paired + factor;

@@ -68,7 +68,13 @@ impl StateFaces {
 pub(crate) fn log_likelihood(faces: &BoxFaces, hit_var: f64, rays: &Rays<'_>, w: &[f64]) -> f64 {
     let mut sums = OffsetSums::default();
     let ll: f64 = ray_terms(faces, hit_var, rays, w, &mut sums).sum();
-    ll + faces.offset().map_or(0.0, |prior| prior.ln_factor(&sums))
+    ll + faces.offset().map_or(0.0, |prior| {
+        let flush = match w {
+            [_, _, dy, dtheta, ..] => prior.flush_offset(*dy, *dtheta),
+            _ => None,
+        };
+        prior.ln_factor_in(&sums, flush)
+    })
 }
 
 /// Each ray's `ln ρ` of state `w`, adding its share of the offset sums to

@@ -176,7 +176,8 @@ impl BoxTracking {
                 &grid,
                 config.filter.beam.bin_width_spread,
                 config.filter.beam.profile_box_widths,
-                config.filter.beam.occluder_offset != OccluderOffset::PerRay,
+                (config.filter.beam.occluder_offset != OccluderOffset::PerRay)
+                    .then_some(config.filter.beam.flush_probability),
                 config.filter.beam.corner_spread,
             ),
             beam: BeamParams::new(config),
@@ -416,20 +417,10 @@ impl TrackingModel for BoxTracking {
         match self.push.push(&self.geometry, uncertain, &before, &after) {
             Some(pushed) => {
                 out.copy_from_slice(&pushed);
-                match (&self.offsets, self.reset) {
-                    (Some(offsets), OffsetMemoryReset::AllCells) => offsets.invalidate(),
-                    (Some(offsets), OffsetMemoryReset::PushedCells) => {
-                        // The cell pushed and the cells its mass lands in
-                        // (the process update splats it over the bins about
-                        // `out`) no longer hold the occluder their scans saw.
-                        let cells = self
-                            .grid
-                            .index_of(uncertain)
-                            .into_iter()
-                            .chain(self.grid.splat_support(out));
-                        offsets.forget_cells(cells);
-                    }
-                    (None, _) => {}
+                // (With `pushed_cells` the memory is forgotten where the
+                // moved mass lands, in `cells_moved`.)
+                if let (Some(offsets), OffsetMemoryReset::AllCells) = (&self.offsets, self.reset) {
+                    offsets.invalidate();
                 }
                 Ok(true)
             }
@@ -457,6 +448,28 @@ impl TrackingModel for BoxTracking {
             &before,
             &after,
         ))
+    }
+
+    /// With `offset_memory_reset = "pushed_cells"`: forgets the remembered
+    /// offset evidence of the cells whose new mass is mostly pushed mass
+    /// (`moved_in > mass / 2`): their occluder is no longer the one their
+    /// scans saw. A cell that keeps most of its own mass keeps its memory,
+    /// however many pushed states land in it with little mass (near the
+    /// face some cell's occluder is always touched, and its negligible mass
+    /// lands among the flush cells).
+    fn cells_moved(&self, moved_in: &[f64], mass: &[f64]) -> Result<()> {
+        if let (Some(offsets), OffsetMemoryReset::PushedCells) = (&self.offsets, self.reset) {
+            check_len("moved-in mass", mass.len(), moved_in.len())?;
+            offsets.forget_cells(
+                moved_in
+                    .iter()
+                    .zip(mass)
+                    .enumerate()
+                    .filter(|(_, (m_in, m))| **m_in > 0.5 * **m)
+                    .map(|(c, _)| c),
+            );
+        }
+        Ok(())
     }
 
     /// `filter.process_noise` (`None` if all zero).
@@ -573,13 +586,13 @@ mod tests {
         assert!(largest > 0.1, "memory changed nothing: {largest}");
     }
 
-    /// With `offset_memory_reset = "pushed_cells"` a push forgets the
-    /// remembered scans of the cells it moves and of the cells their mass
-    /// lands in, and only those: every other cell's next factor is the one
+    /// With `offset_memory_reset = "pushed_cells"` a process update forgets
+    /// the remembered scans of the cells whose new mass is mostly pushed
+    /// mass, and only those: every other cell's next factor is the one
     /// given the earlier scan (as without the push), every forgotten cell's
     /// the one of that scan alone.
     #[test]
-    fn a_push_forgets_only_the_cells_it_touches() {
+    fn a_push_forgets_only_the_cells_whose_mass_is_mostly_new() {
         let mut config = ScenarioConfig::default();
         config.filter.beam.offset_memory_reset = OffsetMemoryReset::PushedCells;
         let (model, tip, z1, z2) = two_scans(&config);
@@ -597,46 +610,39 @@ mod tests {
         let given = batch(&z2);
         model.forget_offsets();
         let alone = batch(&z2);
-        // The first scan again, then a move that pushes some cells'
-        // occluders (those whose front face the tip crosses near the line).
+        // The first scan again, then a process update that brings most of
+        // the mass of every seventh cell from pushed cells, a fifth of it
+        // to the next ones, and none elsewhere.
         model.forget_offsets();
         batch(&z1);
-        let (before, after) = ([-0.05, 0.33], [-0.05, 0.355]);
-        let transition = Transition {
-            known_before: &before,
-            action: &[0.0, 0.0],
-            known_after: &after,
+        let mass: Vec<f64> = (0..n).map(|c| 1.0 + (c % 5) as f64).collect();
+        let share = |c: usize| match c % 7 {
+            0 => 0.9,
+            1 => 0.2,
+            _ => 0.0,
         };
-        let mut touched = vec![false; n];
-        let mut out = [0.0; 4];
-        for (c, w) in states.chunks_exact(4).enumerate() {
-            if model.propagate(&transition, w, &mut out).unwrap() {
-                touched[c] = true;
-                for d in model.grid().splat_support(&out) {
-                    touched[d] = true;
-                }
-            }
-        }
+        let moved_in: Vec<f64> = (0..n).map(|c| share(c) * mass[c]).collect();
+        model.cells_moved(&moved_in, &mass).unwrap();
         let after_push = batch(&z2);
-        let forgotten = touched.iter().filter(|t| **t).count();
-        assert!(
-            forgotten > 0 && forgotten < n / 2,
-            "{forgotten} of {n} cells"
-        );
         let differ = (0..n).filter(|&c| (given[c] - alone[c]).abs() > 1e-6);
         let (mut kept, mut reset) = (0, 0);
         for c in differ {
-            let want = if touched[c] { alone[c] } else { given[c] };
+            let forgotten = c % 7 == 0;
+            let want = if forgotten { alone[c] } else { given[c] };
             assert!(
                 (after_push[c] - want).abs() < 1e-9 * (1.0 + want.abs()),
-                "cell {c} (touched {}): {} vs {want}",
-                touched[c],
+                "cell {c} (forgotten {forgotten}): {} vs {want}",
                 after_push[c]
             );
-            kept += usize::from(!touched[c]);
-            reset += usize::from(touched[c]);
+            kept += usize::from(!forgotten);
+            reset += usize::from(forgotten);
         }
         assert!(kept > 1000, "only {kept} remembering cells checked");
-        assert!(reset > 0, "no forgotten cell whose memory mattered");
+        assert!(
+            reset > 100,
+            "only {reset} forgotten cells whose memory mattered"
+        );
+        // Mismatched lengths are an error, not a panic.
+        assert!(model.cells_moved(&moved_in[1..], &mass).is_err());
     }
 }

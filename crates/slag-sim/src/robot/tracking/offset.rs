@@ -51,6 +51,21 @@
 //! multiplies in `F(S + s)/F(S)`, the predictive factor: the product over
 //! scans is `F(ΣS)`, the marginal of all of them, with one Occam factor in
 //! all (a Rao–Blackwellised histogram filter).
+//!
+//! **Flush occluders.** The integrated offset charges an Occam factor to
+//! every cell whose occluder the scans pin down, also where the occluder's
+//! face is flush with the target's (aligned and at the same depth: a pair
+//! pushed together). There the seam is invisible, the cells that give the
+//! whole face to the target (the occluder out of view) pay nothing, and
+//! near the face, where many rays hit a small patch, the belief moves to
+//! them although the scans cannot tell the two apart. Pressed boxes are a
+//! configuration of positive probability, not a coincidence of measure
+//! zero: with `flush > 0` the prior of the offset in a cell that holds the
+//! flush pose (`dy = 0`, `dθ = 0` within its bins) is the mixture `flush ·
+//! δ(flush pose) + (1 − flush) · uniform`, and `F` the same mixture of the
+//! bound's value at the flush offset `δ₀` (`Bᵀδ₀ − ½δ₀ᵀAδ₀`, `0` at the
+//! cell centre) and the integral above. It is exact across scans too: the
+//! memory's sums give both parts.
 
 use super::beam::{erfc, erfc_fit};
 
@@ -125,18 +140,25 @@ impl OffsetMemory {
 
     /// Records a scan's sums `scan` for `cell` (in range after
     /// [`OffsetMemory::ensure`]) and returns its predictive factor `ln
-    /// F(S + s) − ln F(S)`.
+    /// F(S + s) − ln F(S)`. `flush` is the cell's offset to the flush pose, if it holds it (see
+    /// [`OffsetPrior::flush_offset`]).
     #[inline]
-    pub fn observe(&mut self, prior: &OffsetPrior, cell: usize, scan: &OffsetSums) -> f64 {
+    pub fn observe(
+        &mut self,
+        prior: &OffsetPrior,
+        cell: usize,
+        scan: &OffsetSums,
+        flush: Option<[f64; 2]>,
+    ) -> f64 {
         if *scan == OffsetSums::default() {
             // Nothing on the occluder's front face: F(S + 0)/F(S) = 1.
             return 0.0;
         }
         let (Some(sums), Some(ln_f)) = (self.sums.get_mut(cell), self.ln_f.get_mut(cell)) else {
-            return prior.ln_factor(scan);
+            return prior.ln_factor_in(scan, flush);
         };
         *sums = sums.plus(scan);
-        let next = prior.ln_factor(sums);
+        let next = prior.ln_factor_in(sums, flush);
         let increment = next - *ln_f;
         *ln_f = next;
         increment
@@ -196,22 +218,61 @@ impl Clone for SharedOffsetMemory {
 }
 
 /// The prior of a cell's occluder offset: `δ_y` uniform over `±half_dy`,
-/// `δ_θ` Gaussian with variance `var_dtheta`.
+/// `δ_θ` Gaussian with variance `var_dtheta`; in a cell that holds the
+/// flush pose, that with weight `1 − flush` and the flush pose itself with
+/// weight `flush` (see the module documentation).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) struct OffsetPrior {
     /// Half the `dy` bin width (m).
     pub half_dy: f64,
     /// Variance of `δ_θ`: the `dθ` bin's `h²/12` (rad²).
     pub var_dtheta: f64,
+    /// Half the `dθ` bin width (rad): which cells hold the flush pose.
+    pub half_dtheta: f64,
+    /// Prior probability of the flush pose in a cell that holds it, in
+    /// `[0, 1)`.
+    pub flush: f64,
 }
 
 impl OffsetPrior {
-    /// The prior of a grid with bin widths `h_dy` (m) and `h_dtheta` (rad).
-    pub fn new(h_dy: f64, h_dtheta: f64) -> Self {
+    /// The prior of a grid with bin widths `h_dy` (m) and `h_dtheta` (rad),
+    /// and prior probability `flush` of the flush pose in the cells that
+    /// hold it.
+    pub fn new(h_dy: f64, h_dtheta: f64, flush: f64) -> Self {
         Self {
             half_dy: 0.5 * h_dy,
             var_dtheta: h_dtheta * h_dtheta / 12.0,
+            half_dtheta: 0.5 * h_dtheta,
+            flush,
         }
+    }
+
+    /// The offset `δ₀ = (−dy, −dθ)` from a cell centred at occluder depth
+    /// `dy` and orientation `dθ` to the flush pose, if the cell holds it
+    /// (within half a bin, edges included: a flush pose on a bin edge
+    /// belongs to both cells) and the flush prior is on.
+    #[inline]
+    pub fn flush_offset(&self, dy: f64, dtheta: f64) -> Option<[f64; 2]> {
+        let tol = 1e-12;
+        (self.flush > 0.0
+            && dy.abs() <= self.half_dy + tol
+            && dtheta.abs() <= self.half_dtheta + tol)
+            .then_some([-dy, -dtheta])
+    }
+
+    /// `ln F` of a cell: [`OffsetPrior::ln_factor`], mixed with the bound's
+    /// value at `flush` (the offset to the flush pose) if the cell holds it.
+    #[inline]
+    pub fn ln_factor_in(&self, s: &OffsetSums, flush: Option<[f64; 2]>) -> f64 {
+        let slab = self.ln_factor(s);
+        let Some([y, t]) = flush else {
+            return slab;
+        };
+        let spike =
+            s.b_y * y + s.b_t * t - 0.5 * (s.a_yy * y * y + 2.0 * s.a_yt * y * t + s.a_tt * t * t);
+        let (a, b) = (self.flush.ln() + spike, (-self.flush).ln_1p() + slab);
+        let hi = a.max(b);
+        hi + ((a - hi).exp() + (b - hi).exp()).ln()
     }
 
     /// `ln E_δ[exp(Bᵀδ − ½ δᵀAδ)]` over the prior.
@@ -395,7 +456,7 @@ mod tests {
     fn the_two_dimensional_factor_matches_quadrature() {
         // δ_θ ~ N(0, p) by Gauss–Hermite-free brute force: a fine grid
         // over ±8 standard deviations, δ_y over its interval.
-        let prior = OffsetPrior::new(0.024, 0.036);
+        let prior = OffsetPrior::new(0.024, 0.036, 0.0);
         let sums = OffsetSums {
             a_yy: 2.5e5,
             a_yt: 1.5e4,
@@ -426,6 +487,65 @@ mod tests {
         assert!((got - want).abs() < 1e-6, "{got} vs {want}");
         // No rays: no information, F = 1.
         assert!(prior.ln_factor(&OffsetSums::default()).abs() < 1e-15);
+    }
+
+    #[test]
+    fn the_flush_mixture_is_the_prior_mixture_of_both_parts() {
+        let sums = OffsetSums {
+            a_yy: 2.5e5,
+            a_yt: 1.5e4,
+            a_tt: 2.0e3,
+            b_y: 1.2e3,
+            b_t: -60.0,
+        };
+        let (h_y, h_t) = (0.024, 0.036);
+        let off = OffsetPrior::new(h_y, h_t, 0.0);
+        let on = OffsetPrior::new(h_y, h_t, 0.3);
+        // Which cells hold the flush pose: within half a bin, edges
+        // included, and only with the prior on.
+        assert_eq!(on.flush_offset(0.0, 0.0), Some([0.0, 0.0]));
+        assert_eq!(on.flush_offset(0.012, -0.018), Some([-0.012, 0.018]));
+        assert_eq!(on.flush_offset(0.0121, 0.0), None);
+        assert_eq!(on.flush_offset(0.0, 0.019), None);
+        assert_eq!(off.flush_offset(0.0, 0.0), None);
+        // The mixture, from the integrand at the flush offset written out.
+        let d = [0.004, -0.01];
+        let integrand = |y: f64, t: f64| {
+            let quad = sums.a_yy * y * y + 2.0 * sums.a_yt * y * t + sums.a_tt * t * t;
+            sums.b_y * y + sums.b_t * t - 0.5 * quad
+        };
+        let slab = off.ln_factor(&sums);
+        for delta in [[0.0, 0.0], d] {
+            let want = (0.3 * integrand(delta[0], delta[1]).exp() + 0.7 * slab.exp()).ln();
+            let got = on.ln_factor_in(&sums, Some(delta));
+            assert!((got - want).abs() < 1e-9, "{delta:?}: {got} vs {want}");
+        }
+        assert_eq!(on.ln_factor_in(&sums, None), slab);
+        // Many rays pinning the occluder at the flush pose: the integral
+        // pays an Occam factor, the mixture only ln(flush).
+        let pinned = OffsetSums {
+            a_yy: 1e9,
+            a_tt: 1e7,
+            ..OffsetSums::default()
+        };
+        assert!(off.ln_factor(&pinned) < -8.0);
+        assert!((on.ln_factor_in(&pinned, Some([0.0, 0.0])) - 0.3f64.ln()).abs() < 0.01);
+        // Across scans the predictive factors multiply to the mixture of
+        // the sums (no rays: F = 1 as before).
+        let mut memory = OffsetMemory::default();
+        memory.ensure(1);
+        let half = OffsetSums {
+            a_yy: 0.5 * sums.a_yy,
+            a_yt: 0.5 * sums.a_yt,
+            a_tt: 0.5 * sums.a_tt,
+            b_y: 0.5 * sums.b_y,
+            b_t: 0.5 * sums.b_t,
+        };
+        let total = memory.observe(&on, 0, &half, Some(d)) + memory.observe(&on, 0, &half, Some(d));
+        let want =
+            on.ln_factor_in(&sums, Some(d)) - on.ln_factor_in(&OffsetSums::default(), Some(d));
+        assert!((total - want).abs() < 1e-9, "{total} vs {want}");
+        assert!(on.ln_factor_in(&OffsetSums::default(), Some(d)).abs() < 1e-15);
     }
 
     #[test]

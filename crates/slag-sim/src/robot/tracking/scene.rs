@@ -40,9 +40,10 @@ impl BoxFaces {
     /// `bin_spread`, the cell spreads of `grid` (dimensions `(s, dx, dy,
     /// dθ)`). With `profile_widths` each ray takes the unknown widths at
     /// their most favourable for its reading (see `Extent::given`). With
-    /// `common_offset` (and `bin_spread`) the occluder's `dy` and `dθ`
-    /// offsets within a cell are marginalised once per scan (see `offset`)
-    /// rather than spread over its front face's rays. Without
+    /// `common_offset = Some(flush)` (and `bin_spread`) the occluder's `dy`
+    /// and `dθ` offsets within a cell are marginalised once per scan (see
+    /// `offset`, `flush` the prior probability of the flush pose in the
+    /// cells that hold it) rather than spread over its front face's rays. Without
     /// `corner_spread` the corners are not spread along the faces.
     pub fn new(
         line: &FrontLine,
@@ -50,7 +51,7 @@ impl BoxFaces {
         grid: &Grid,
         bin_spread: bool,
         profile_widths: bool,
-        common_offset: bool,
+        common_offset: Option<f64>,
         corner_spread: bool,
     ) -> Self {
         let width = |j: usize| grid.widths().get(j).copied().unwrap_or(0.0);
@@ -87,7 +88,9 @@ impl BoxFaces {
                 normal: var(2),
                 rotation: var(3),
             },
-            offset: (bin_spread && common_offset).then(|| OffsetPrior::new(width(2), width(3))),
+            offset: common_offset
+                .filter(|_| bin_spread)
+                .map(|flush| OffsetPrior::new(width(2), width(3), flush)),
         }
     }
 
