@@ -1,7 +1,8 @@
-//! The box scenario's histogram filter on the paper's 20 000-bin grid with
-//! the full 60-ray scan: the batch log-likelihood alone (the grid's fast
-//! path) and one whole `HistogramFilter::update` (no push: the process
-//! update is skipped), for an easy and a hard scene.
+//! The box scenario's histogram filter with the full 60-ray scan, on the
+//! paper's 20 000-bin grid and on the default 44 000-bin grid: the batch
+//! log-likelihood alone (the grid's fast path) and one whole
+//! `HistogramFilter::update` (no push: the process update is skipped), for
+//! an easy and a hard scene.
 //!
 //! ```sh
 //! cargo bench -p slag-sim --bench filter_update
@@ -21,8 +22,8 @@ struct Setup {
     z: Vec<f64>,
 }
 
-fn setup(contingency: Contingency, seed: u64) -> Setup {
-    let config = ScenarioConfig::default();
+fn setup(config: &ScenarioConfig, contingency: Contingency, seed: u64) -> Setup {
+    let config = config.clone();
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let scene = sample_scene(&config, contingency, &mut rng).expect("scene");
     let world = PhysicsWorld::new(&config, &scene).expect("world");
@@ -41,8 +42,21 @@ fn setup(contingency: Contingency, seed: u64) -> Setup {
 
 fn bench(c: &mut Criterion) {
     let mut group = c.benchmark_group("box_filter");
-    for (name, contingency) in [("easy", Contingency::Easy), ("hard", Contingency::Hard)] {
-        let s = setup(contingency, 3);
+    let paper = ScenarioConfig {
+        filter: slag_sim::config::FilterConfig {
+            grid: slag_sim::config::FilterGridConfig::paper(),
+            ..ScenarioConfig::default().filter
+        },
+        ..ScenarioConfig::default()
+    };
+    let cases = [
+        ("easy", Contingency::Easy, &paper),
+        ("hard", Contingency::Hard, &paper),
+        ("easy", Contingency::Easy, &ScenarioConfig::default()),
+        ("hard", Contingency::Hard, &ScenarioConfig::default()),
+    ];
+    for (name, contingency, config) in cases {
+        let s = setup(config, contingency, 3);
         let cells = s.filter.grid().cell_count();
         let mut out = vec![0.0; cells];
         group.bench_function(format!("log_likelihood_batch_{name}_{cells}_cells"), |b| {

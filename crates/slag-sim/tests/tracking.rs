@@ -12,7 +12,7 @@ use rand_chacha::ChaCha8Rng;
 use slag_core::belief::{
     Belief, Grid, HistogramBelief, HistogramFilter, TrackingModel, Transition,
 };
-use slag_sim::config::OccluderOffset;
+use slag_sim::config::{FilterGridConfig, OccluderOffset};
 use slag_sim::robot::{BeliefGeometry, BoxTracking, FrontLine};
 use slag_sim::{
     BoxPose, Contingency, PhysicsWorld, ScenarioConfig, SimError, TrueScene, sample_scene,
@@ -148,9 +148,13 @@ fn likelihood_surfaces_match_the_worlds_ranges() -> Result<(), SimError> {
 /// the two agree on every cell up to the scan's constant.
 #[test]
 fn fast_grid_path_matches_the_state_by_state_path() -> Result<(), SimError> {
-    let mut without_corners = ScenarioConfig::default();
-    without_corners.filter.beam.corner_spread = false;
-    for config in [ScenarioConfig::default(), without_corners] {
+    // The defaults, and the corners spread per ray on the paper's grid
+    // with the flush prior on.
+    let mut spread = ScenarioConfig::default();
+    spread.filter.beam.corner_spread = true;
+    spread.filter.beam.flush_probability = 0.3;
+    spread.filter.grid = FilterGridConfig::paper();
+    for config in [ScenarioConfig::default(), spread] {
         fast_grid_path_matches_for(&config)?;
     }
     Ok(())
@@ -363,7 +367,11 @@ fn flush_scene() -> Result<(TrueScene, PhysicsWorld), SimError> {
 /// toward giving the rays to the target (measured; here with the shared
 /// offset turned off, as a check that the scene exposes the bias). One
 /// state's likelihood is the per-scan one whatever `occluder_offset` says
-/// (only the grid's batch remembers scans).
+/// (only the grid's batch remembers scans). The corners are spread along
+/// the faces here (`corner_spread = true`), which isolates the occluder's
+/// offset: with sharp corners the scene's 2 mm gap between the boxes moves
+/// from ray to ray as the pair moves, a step of up to 1.3 nats (measured)
+/// that has nothing to do with the offset's account.
 #[test]
 fn a_flush_occluder_leaves_the_target_corner_unobserved() -> Result<(), SimError> {
     let (scene, world) = flush_scene()?;
@@ -371,6 +379,7 @@ fn a_flush_occluder_leaves_the_target_corner_unobserved() -> Result<(), SimError
     let z = world.noiseless_scan().ranges;
     let spread_of = |offset: OccluderOffset| -> Result<f64, SimError> {
         let mut config = ScenarioConfig::default();
+        config.filter.beam.corner_spread = true;
         config.filter.beam.occluder_offset = offset;
         let model = BoxTracking::new(&config, true_line(&config, &scene))?;
         let truth = truth_of(model.geometry(), &scene);
@@ -400,7 +409,10 @@ fn a_flush_occluder_leaves_the_target_corner_unobserved() -> Result<(), SimError
 /// face, so the belief over `s` must stay spread over the positions the
 /// unknown widths allow (the truth is in bin 11; widths allow ±6.5 cm).
 ///
-/// A known failure, tracked in issue 3. Measured: with `dy` bins over
+/// With the corners spread along the faces on every ray
+/// (`filter.beam.corner_spread = true`, the default until 2026-12-17) on the
+/// paper's grid this is a known failure, tracked in issue 3; the default
+/// passes (next test). Measured: with `dy` bins over
 /// `[-0.12, 0.12]` (the truth's `dy = 0` on a bin edge) `per_ray` and
 /// `per_scan` put 1.00 and 0.98 in one bin and `across_scans` spread the
 /// belief (largest bin 0.46); with the default bins (`dy = 0` a bin centre,
@@ -424,10 +436,13 @@ fn a_flush_occluder_leaves_the_target_corner_unobserved() -> Result<(), SimError
 /// 12/12, 10/12); spreading only the target's corner, or only `s`, gives
 /// hard 6/12. The fix is to marginalise the corners' in-cell offsets once
 /// per cell and across scans, as the occluder's `dy`, `dθ` offset is.
-#[ignore = "known failure, issue 3: the belief concentrates on s bin 13 (0.82)"]
+#[ignore = "known failure of corner_spread = true, issue 3: the belief concentrates on s bin 13 (0.82)"]
 #[test]
-fn a_flush_occluder_keeps_the_belief_over_the_corner_spread() -> Result<(), SimError> {
-    let config = ScenarioConfig::default();
+fn with_corners_spread_per_ray_a_flush_occluder_keeps_the_belief_spread() -> Result<(), SimError> {
+    let mut config = ScenarioConfig::default();
+    config.filter.beam.corner_spread = true;
+    config.filter.beam.offset_memory_reset = slag_sim::config::OffsetMemoryReset::AllCells;
+    config.filter.grid = FilterGridConfig::paper();
     let by = |offset: OccluderOffset| -> Result<Vec<f64>, SimError> {
         let mut config = config.clone();
         config.filter.beam.occluder_offset = offset;
@@ -444,14 +459,14 @@ fn a_flush_occluder_keeps_the_belief_over_the_corner_spread() -> Result<(), SimE
     Ok(())
 }
 
-/// The same test with the corners not spread along the faces
-/// (`filter.beam.corner_spread = false`), which removes the per-ray gaps
-/// between the pressed corners: the belief stays spread (measured: largest
-/// bin 0.28, 11 bins above 2 %).
+/// The same test with the defaults, whose corners are not spread along
+/// the faces (`filter.beam.corner_spread = false`), which removes the
+/// per-ray gaps between the pressed corners: the belief stays spread
+/// (measured on the paper's grid: largest bin 0.28, 11 of 20 bins above
+/// 2 %; on the default grid the same test is run here).
 #[test]
-fn without_corner_spread_a_flush_occluder_keeps_the_belief_spread() -> Result<(), SimError> {
-    let mut config = ScenarioConfig::default();
-    config.filter.beam.corner_spread = false;
+fn a_flush_occluder_keeps_the_belief_over_the_corner_spread() -> Result<(), SimError> {
+    let config = ScenarioConfig::default();
     let s = flush_marginal_after_30_scans(&config)?;
     println!("P(s) = {s:.2?}");
     assert_spread(&s);
@@ -461,21 +476,17 @@ fn without_corner_spread_a_flush_occluder_keeps_the_belief_spread() -> Result<()
 /// Near the face of a pressed pair (the paddle 2 cm in front of it and
 /// 2 cm left of the seam, the laser 10 cm back, so the seam is in view on
 /// ~30 rays per scan) the scans still cannot say where the target's corner
-/// is: the belief must stay spread. Measured on these scans: the defaults
-/// put 0.98 in one bin 6 cm from the truth after 30 scans near the face;
-/// the README's best configuration (corners at the cell centre, 40 `s`
-/// bins, 11 centred `dθ` bins) keeps the largest bin at 0.23, and so does
-/// it with `flush_probability = 0.3` (0.18).
+/// is: the belief must stay spread. Measured on these scans: the paper's
+/// grid with the corners spread per ray (the defaults until 2026-12-17)
+/// puts 0.98 in one bin 6 cm from the truth after 30 scans near the face;
+/// the defaults (corners at the cell centre, 40 `s` bins, 11 centred `dθ`
+/// bins) keep the largest bin at 0.23, and 0.18 with `flush_probability =
+/// 0.3`.
 #[test]
-fn near_the_face_the_finer_calibrated_filter_keeps_a_flush_pair_spread() -> Result<(), SimError> {
-    use slag_sim::config::{GridAxis, OffsetMemoryReset};
+fn near_the_face_a_flush_pair_keeps_the_belief_spread() -> Result<(), SimError> {
     for flush in [0.0, 0.3] {
         let mut config = ScenarioConfig::default();
-        config.filter.beam.corner_spread = false;
-        config.filter.beam.offset_memory_reset = OffsetMemoryReset::PushedCells;
         config.filter.beam.flush_probability = flush;
-        config.filter.grid.dtheta_rad = GridAxis::new(-0.198, 0.198, 11);
-        config.filter.grid.s_m = GridAxis::new(-0.12, 0.12, 40);
         config.validate()?;
         let nominal = config.filter.nominal_size(&config);
         let target = BoxPose::target(Point2::new(0.02, 0.36), 0.05);

@@ -60,14 +60,24 @@ impl GridAxis {
 }
 
 /// The grid of the 4-D histogram over `(s, dx, dy, dθ)` (see
-/// [`crate::robot`]). Defaults: the paper's bin counts and widths; the
-/// ranges are (choice).
+/// [`crate::robot`]). Defaults (choice): the paper's bin widths for `dx`,
+/// `dy` and `dθ`, half its width for `s` (40 × 0.6 cm), and 11 `dθ` bins
+/// so that 0 is a bin centre: 44 000 cells. Measured with the other
+/// defaults on seeds 0–71 against the paper's 20 × 10 × 10 × 10 grid with
+/// the corners spread per ray, `all_cells` and no guard (the defaults
+/// before 2026-12-17): easy 71/72 (median 96 updates) against 70/72 (116),
+/// hard 52/72 against 37/72. [`FilterGridConfig::paper`] is the paper's
+/// 20 000-cell grid.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct FilterGridConfig {
     /// `s`, the target's front-left corner along the fitted front line,
-    /// from the projection of the nominal corner (m). Default 20 bins ×
-    /// 1.2 cm (paper) over `[-0.12, 0.12]` (choice).
+    /// from the projection of the nominal corner (m). Default 40 bins ×
+    /// 0.6 cm over `[-0.12, 0.12]` (choice; the paper: 20 × 1.2 cm). With
+    /// the corners at the cell centres (`beam.corner_spread = false`) a
+    /// 1.2 cm bin leaves a visible corner up to 6 mm from its bin's
+    /// centre, which a paddle parked on the corner resolves: measured,
+    /// easy seed 1 then lost its corner after 45 scans there.
     pub s_m: GridAxis,
     /// `dx`, the occluder's front-right corner along the target's front
     /// face, from the target's corner (m). Default 10 bins × 2.4 cm
@@ -81,22 +91,35 @@ pub struct FilterGridConfig {
     /// hard 7/12 → 10/12, easy 12/12 both).
     pub dy_m: GridAxis,
     /// `dθ`, the occluder's orientation relative to the target (rad).
-    /// Default 10 bins × 0.036 rad (paper) over `[-0.18, 0.18]` (choice).
+    /// Default 11 bins × 0.036 rad (paper's width) over `[-0.198, 0.198]`
+    /// (choice: the hard case's `dθ = 0` is a bin centre; the paper: 10
+    /// bins).
     pub dtheta_rad: GridAxis,
 }
 
 impl Default for FilterGridConfig {
     fn default() -> Self {
         Self {
-            s_m: GridAxis::new(-0.12, 0.12, 20),
+            s_m: GridAxis::new(-0.12, 0.12, 40),
             dx_m: GridAxis::new(-0.228, 0.012, 10),
             dy_m: GridAxis::new(-0.132, 0.108, 10),
-            dtheta_rad: GridAxis::new(-0.18, 0.18, 10),
+            dtheta_rad: GridAxis::new(-0.198, 0.198, 11),
         }
     }
 }
 
 impl FilterGridConfig {
+    /// The paper's grid: 20 × 10 × 10 × 10 = 20 000 cells of 1.2 cm ×
+    /// 2.4 cm × 2.4 cm × 0.036 rad, over the default ranges (`dθ` over
+    /// `[-0.18, 0.18]`, where 0 is a bin edge).
+    pub fn paper() -> Self {
+        Self {
+            s_m: GridAxis::new(-0.12, 0.12, 20),
+            dtheta_rad: GridAxis::new(-0.18, 0.18, 10),
+            ..Self::default()
+        }
+    }
+
     /// The axes in state order `(s, dx, dy, dθ)`.
     pub fn axes(&self) -> [GridAxis; 4] {
         [self.s_m, self.dx_m, self.dy_m, self.dtheta_rad]
@@ -170,16 +193,18 @@ pub struct BeamConfig {
     /// pressed corners leave rays near them a chance of a gap between the
     /// boxes on every scan (measured on a flush scene: the belief over `s`
     /// then settles on one bin; see `tests/tracking.rs`); `false` puts the
-    /// corners at the cell centre. Default `true` (measured, seeds 0–35:
-    /// `false` with `offset_memory_reset = "pushed_cells"` and 11 centred
-    /// `dθ` bins gives easy 34/36, hard 20/36, defaults 35/36, 20/36; the
-    /// belief before any box moves is much better calibrated, see the
-    /// README).
+    /// corners at the cell centre. Default `false` (measured with the other
+    /// defaults on seeds 0–71 against the defaults before 2026-12-17 — the
+    /// paper's grid, corners spread per ray, `all_cells`, no guard: easy
+    /// 71/72 against 70/72, hard 52/72 against 37/72; the belief before
+    /// any box moves is much better calibrated, see the README).
     pub corner_spread: bool,
     /// With `occluder_offset = "across_scans"`, which cells' remembered
     /// offset evidence a push forgets: `all_cells` (any push clears every
-    /// cell) or `pushed_cells` (the cells the push moves and those their
-    /// mass lands in). Default `all_cells`.
+    /// cell) or `pushed_cells` (the cells whose new mass is mostly pushed
+    /// mass). Default `pushed_cells` (measured with the other defaults, before
+    /// the coincident-face tie fix, on hard seeds 0–35: 23/36; 21/36 when it
+    /// forgot every cell that any pushed state landed in).
     pub offset_memory_reset: OffsetMemoryReset,
     /// With `bin_width_spread` and a shared occluder offset (`per_scan` or
     /// `across_scans`), the prior probability, in `[0, 1)`, that the
@@ -201,7 +226,8 @@ pub enum OffsetMemoryReset {
     /// always holds some cell whose occluder the paddle touches, so the
     /// memory is then cleared on every step.
     AllCells,
-    /// Only the pushed cells' and the cells their mass lands in.
+    /// Only the cells whose new mass is mostly pushed mass (see
+    /// `TrackingModel::cells_moved`).
     PushedCells,
 }
 
@@ -239,8 +265,8 @@ impl Default for BeamConfig {
             likelihood_exponent: 1.0,
             profile_box_widths: true,
             occluder_offset: OccluderOffset::AcrossScans,
-            corner_spread: true,
-            offset_memory_reset: OffsetMemoryReset::AllCells,
+            corner_spread: false,
+            offset_memory_reset: OffsetMemoryReset::PushedCells,
             flush_probability: 0.0,
         }
     }
@@ -502,15 +528,22 @@ mod tests {
     use super::*;
 
     #[test]
-    fn default_grid_is_the_papers() {
-        let grid = FilterGridConfig::default().to_grid().unwrap();
-        assert_eq!(grid.cell_count(), 20_000);
-        let w = grid.widths();
+    fn the_paper_grid_is_the_papers_and_the_default_refines_it() {
+        let paper = FilterGridConfig::paper().to_grid().unwrap();
+        assert_eq!(paper.cell_count(), 20_000);
+        let w = paper.widths();
         assert!((w[0] - 0.012).abs() < 1e-12 && (w[1] - 0.024).abs() < 1e-12);
         assert!((w[2] - 0.024).abs() < 1e-12 && (w[3] - 0.036).abs() < 1e-12);
-        // The hard case's dx = 0 is a bin centre.
-        let centres = grid.axis_centres(1).unwrap();
-        assert!(centres.iter().any(|c| c.abs() < 1e-12), "{centres:?}");
+        let grid = FilterGridConfig::default().to_grid().unwrap();
+        assert_eq!(grid.cell_count(), 44_000);
+        let w = grid.widths();
+        assert!((w[0] - 0.006).abs() < 1e-12 && (w[1] - 0.024).abs() < 1e-12);
+        assert!((w[2] - 0.024).abs() < 1e-12 && (w[3] - 0.036).abs() < 1e-12);
+        // The hard case's dx = 0, dy = 0 and dθ = 0 are bin centres.
+        for axis in 1..4 {
+            let centres = grid.axis_centres(axis).unwrap();
+            assert!(centres.iter().any(|c| c.abs() < 1e-12), "{centres:?}");
+        }
     }
 
     #[test]

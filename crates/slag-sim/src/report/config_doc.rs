@@ -186,7 +186,7 @@ const DOCS: &[(&str, &str)] = &[
     ("scenario.filter.ransac", "The front-face fit."),
     (
         "scenario.filter.grid.s_m",
-        "`s`, the target's front-left corner along the fitted front line, from the projection of the nominal corner (m). Default 20 bins × 1.2 cm (paper) over `[-0.12, 0.12]` (choice).",
+        "`s`, the target's front-left corner along the fitted front line, from the projection of the nominal corner (m). Default 40 bins × 0.6 cm over `[-0.12, 0.12]` (choice; the paper: 20 × 1.2 cm). With the corners at the cell centres a 1.2 cm bin leaves a visible corner up to 6 mm from its bin's centre, which a paddle parked on the corner resolves (measured: easy seed 1 lost its corner). `FilterGridConfig::paper()` is the paper's 20 000-cell grid.",
     ),
     (
         "scenario.filter.grid.dx_m",
@@ -198,7 +198,7 @@ const DOCS: &[(&str, &str)] = &[
     ),
     (
         "scenario.filter.grid.dtheta_rad",
-        "`dθ`, the occluder's orientation relative to the target (rad). Default 10 bins × 0.036 rad (paper) over `[-0.18, 0.18]` (choice).",
+        "`dθ`, the occluder's orientation relative to the target (rad). Default 11 bins × 0.036 rad (paper's width) over `[-0.198, 0.198]` (choice: the hard case's `dθ = 0` is a bin centre; the paper: 10 bins).",
     ),
     (
         "scenario.filter.beam.hit_sigma_m",
@@ -234,11 +234,11 @@ const DOCS: &[(&str, &str)] = &[
     ),
     (
         "scenario.filter.beam.corner_spread",
-        "With `bin_width_spread`, whether a front face's end (a box's corner) is spread along the face over the cell's `s` (target) and `s + dx` (occluder) bins on every ray. Spread independently per ray, two pressed corners leave rays near them a chance of a gap between the boxes on every scan, and the belief over `s` settles on one bin of a flush pair; `false` puts the corners at the cell centre. Default `true` (measured, seeds 0–35: `false` with `offset_memory_reset = \"pushed_cells\"` and 11 centred `dθ` bins gives easy 34/36, hard 20/36, the defaults 35/36, 20/36, with a much better calibrated belief before any box moves; see the README).",
+        "With `bin_width_spread`, whether a front face's end (a box's corner) is spread along the face over the cell's `s` (target) and `s + dx` (occluder) bins on every ray. Spread independently per ray, two pressed corners leave rays near them a chance of a gap between the boxes on every scan, and the belief over `s` settles on one bin of a flush pair; `false` puts the corners at the cell centre. Default `false` (measured with the other defaults on seeds 0–71 against the defaults before 2026-12-17 — the paper's grid, corners spread per ray, `all_cells`, no guard: easy 71/72 against 70/72, hard 52/72 against 37/72; the belief before any box moves is much better calibrated, see the README).",
     ),
     (
         "scenario.filter.beam.offset_memory_reset",
-        "With `occluder_offset = \"across_scans\"`, which cells' remembered offset evidence a push forgets: `all_cells` (any push clears every cell; near the face some cell's occluder is always touched, so the memory is then cleared on every step) or `pushed_cells` (the cells the push moves and those their mass lands in). Default `all_cells`.",
+        "With `occluder_offset = \"across_scans\"`, which cells' remembered offset evidence a push forgets: `all_cells` (any push clears every cell; near the face some cell's occluder is always touched, so the memory is then cleared on every step) or `pushed_cells` (the cells whose new mass is mostly pushed mass). Default `pushed_cells` (measured with the other defaults, before the coincident-face tie fix, on hard seeds 0–35: 23/36; 21/36 when it forgot every cell that any pushed state landed in).",
     ),
     (
         "scenario.filter.beam.flush_probability",
@@ -307,7 +307,7 @@ const DOCS: &[(&str, &str)] = &[
     ),
     (
         "planner.target_guard_probability",
-        "Guard the paddle's motion: a control step that would take the paddle past the target's fitted front line where the belief gives the target's face more than this probability under it is stopped at the line. `0 ≤ p < 1`; 0 (default) never guards. Measured on hard seeds 0–35 at 0.05: 17/36 succeed (unguarded 20/36) but failures of 10 cm or more fall from 10 to 6: the target is no longer shoved, and with the default filter's overconfident belief the needed push is often blocked instead.",
+        "Guard the paddle's motion: a control step that would take the paddle past the target's fitted front line where the belief gives the target's face more than this probability under it is stopped at the line. `0 ≤ p < 1`; 0 never guards. Default `0.05` (choice, measured: most failures used to shove the target, which the tracking model holds on its line; with the paper's grid and per-ray corner spread the guard took hard failures of 10 cm or more from 10 to 6 of 36 but successes from 20 to 17; all the defaults give hard 52/72 on seeds 0–71, 6 failures of 10 cm or more).",
     ),
     ("planner.controller.planner", "Settings of plan creation."),
     (

@@ -31,11 +31,14 @@ pub struct BoxPlannerConfig {
     /// Guard the paddle's motion: a control step that would take the
     /// paddle past the target's fitted front line where the belief gives
     /// the target's face more than this probability under it is stopped
-    /// at the line (see `trial::guard`). `0 ≤ p < 1`; 0 (default) never
-    /// guards. Measured on hard seeds 0–35 at 0.05: 17/36 succeed
-    /// (unguarded 20/36) but failures of 10 cm or more fall from 10 to 6:
-    /// the target is no longer shoved, and with the default filter's
-    /// overconfident belief the needed push is often blocked instead.
+    /// at the line (see `trial::guard`). `0 ≤ p < 1`; 0 never guards.
+    /// Default `0.05` (choice, measured: most failures used to shove the
+    /// target, which the tracking model holds on its line; with the
+    /// paper's grid and per-ray corner spread, hard seeds 0–35, the guard
+    /// took failures of 10 cm or more from 10 to 6 but successes from 20
+    /// to 17, the overconfident belief then blocking needed pushes; all
+    /// the defaults give hard 52/72 on seeds 0–71, 6 failures of 10 cm or
+    /// more).
     pub target_guard_probability: f64,
 }
 
@@ -78,7 +81,7 @@ impl Default for BoxPlannerConfig {
             model: PlanningModelConfig::default(),
             action_repeat: 5,
             seeds: true,
-            target_guard_probability: 0.0,
+            target_guard_probability: 0.05,
         }
     }
 }

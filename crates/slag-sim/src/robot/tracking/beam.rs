@@ -239,16 +239,30 @@ pub(crate) fn reaches(c: &BoxComponents) -> bool {
     c[0].q > 0.0 || c[1].q > 0.0
 }
 
+/// Ranges closer than this (m) are one surface met at once: coincident
+/// faces (a flush occluder's side face on the target's, at `dx = 0`, `dθ =
+/// 0`) give ranges that differ by rounding only, and by different
+/// rounding on the grid's fast path and the state-by-state path.
+const TIE_M: f64 = 1e-12;
+
+/// Whether a face of `a` at range `a_mu` is met before (or with) one of
+/// `b` at `b_mu`: ties, to [`TIE_M`], go to `a`.
+#[inline(always)]
+fn a_first(a_mu: f64, b_mu: f64) -> bool {
+    a_mu <= b_mu + TIE_M
+}
+
 /// `ρ` of a ray both boxes may reach: a box's face is the first surface
 /// when the ray enters that box through it and the other box is not met
-/// earlier (the two boxes' sizes are independent). Ties go to `a`.
+/// earlier (the two boxes' sizes are independent). Ties (to [`TIE_M`]) go
+/// to `a`.
 #[inline]
 pub(crate) fn pair_ratio(a: &BoxComponents, b: &BoxComponents) -> f64 {
     let [a0, a1] = a;
     let [b0, b1] = b;
     if a1.q == 0.0 && b1.q == 0.0 {
         // One face each (the common case): the nearer one first.
-        return if a0.mu <= b0.mu {
+        return if a_first(a0.mu, b0.mu) {
             1.0 + a0.q * a0.beta + b0.q * b0.beta * (1.0 - a0.q)
         } else {
             1.0 + a0.q * a0.beta * (1.0 - b0.q) + b0.q * b0.beta
@@ -257,10 +271,12 @@ pub(crate) fn pair_ratio(a: &BoxComponents, b: &BoxComponents) -> f64 {
     // A face of `a` is met first unless a face of `b` is strictly nearer;
     // a face of `b` unless a face of `a` is as near or nearer.
     let before_a = |k: &Component| {
-        (if b0.mu < k.mu { b0.q } else { 0.0 }) + (if b1.mu < k.mu { b1.q } else { 0.0 })
+        (if a_first(k.mu, b0.mu) { 0.0 } else { b0.q })
+            + (if a_first(k.mu, b1.mu) { 0.0 } else { b1.q })
     };
     let before_b = |k: &Component| {
-        (if a0.mu <= k.mu { a0.q } else { 0.0 }) + (if a1.mu <= k.mu { a1.q } else { 0.0 })
+        (if a_first(a0.mu, k.mu) { a0.q } else { 0.0 })
+            + (if a_first(a1.mu, k.mu) { a1.q } else { 0.0 })
     };
     1.0 + a0.q * a0.beta * (1.0 - before_a(a0))
         + a1.q * a1.beta * (1.0 - before_a(a1))
@@ -276,7 +292,7 @@ pub(crate) fn second_front_term(a: &BoxComponents, b: &BoxComponents) -> f64 {
     if b0.q == 0.0 {
         return 0.0;
     }
-    let before: f64 = a.iter().filter(|k| k.mu <= b0.mu).map(|k| k.q).sum();
+    let before: f64 = a.iter().filter(|k| a_first(k.mu, b0.mu)).map(|k| k.q).sum();
     b0.q * b0.beta * (1.0 - before)
 }
 
@@ -286,14 +302,14 @@ pub(crate) fn first_hit_probabilities(a: &BoxComponents, b: &BoxComponents) -> [
     let pa = |ka: &Component| {
         ka.q * (1.0
             - b.iter()
-                .filter(|kb| kb.mu < ka.mu)
+                .filter(|kb| !a_first(ka.mu, kb.mu))
                 .map(|kb| kb.q)
                 .sum::<f64>())
     };
     let pb = |kb: &Component| {
         kb.q * (1.0
             - a.iter()
-                .filter(|ka| ka.mu <= kb.mu)
+                .filter(|ka| a_first(ka.mu, kb.mu))
                 .map(|ka| ka.q)
                 .sum::<f64>())
     };
@@ -333,6 +349,26 @@ pub(crate) fn erfc_fit(z: f64, shift: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    #[test]
+    fn coincident_faces_go_to_the_first_box_whatever_the_rounding() {
+        // A face of each box at the same range up to rounding (1e-15 m
+        // either way): the first box's face is met, as at an exact tie.
+        let face = |mu: f64| Component {
+            q: 1.0,
+            mu,
+            beta: 2.0,
+        };
+        let a = [face(0.4), Component::NONE];
+        for eps in [0.0, 1e-15, -1e-15] {
+            let b = [face(0.4 + eps), Component::NONE];
+            assert_eq!(pair_ratio(&a, &b), 3.0, "{eps}");
+            assert_eq!(first_hit_probabilities(&a, &b), [1.0, 0.0, 0.0, 0.0]);
+            assert_eq!(second_front_term(&a, &b), 0.0);
+        }
+        // A real gap (1 µm) is no tie.
+        let b = [face(0.4 - 1e-6), Component::NONE];
+        assert_eq!(first_hit_probabilities(&a, &b), [0.0, 0.0, 1.0, 0.0]);
+    }
 
     fn params() -> BeamParams {
         BeamParams {

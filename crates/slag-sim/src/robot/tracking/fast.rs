@@ -5,9 +5,10 @@
 //! * The target's faces depend on `s` alone (`n_s` values: its front face
 //!   is the fixed fitted line, so only where a ray crosses it relative to
 //!   the corner depends on `s`); the occluder's on `(u = s + dx, dy, dθ)`
-//!   alone, and with commensurate bins (the default `dx` bin is two `s`
-//!   bins) `u` takes `n_s + 2(n_dx − 1)` evenly spaced values: 38 × 10 × 10
-//!   = 3 800 occluder configurations for 20 000 cells.
+//!   alone, and with commensurate bins (the default `dx` bin is four `s`
+//!   bins, the paper's two) `u` takes `n_s + 4(n_dx − 1)` evenly spaced
+//!   values: 76 × 10 × 11 = 8 360 occluder configurations for the default
+//!   44 000 cells (38 × 10 × 10 = 3 800 for the paper's 20 000).
 //! * For fixed `(dθ, dy)` and ray, the crossing coordinate on a face is
 //!   affine in `u`, so the `u` values whose face can cover the ray form an
 //!   index range solved for directly; and the expected range is affine in
