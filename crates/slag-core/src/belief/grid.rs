@@ -177,6 +177,29 @@ impl Grid {
         (index / self.strides[dim]) % self.bins[dim]
     }
 
+    /// Calls `f(flat index, bin index per dimension, centre)` for every cell
+    /// in flat-index order, keeping the indices and the centre as it goes
+    /// (an odometer: no division per cell; the centres are those of
+    /// [`Grid::centre_into`], bit for bit).
+    pub(crate) fn for_each_cell(&self, mut f: impl FnMut(usize, &[usize], &[f64])) {
+        let d = self.dim();
+        let mut index = vec![0usize; d];
+        let mut centre: Vec<f64> = (0..d).map(|j| self.axis_centre(j, 0)).collect();
+        for flat in 0..self.cells {
+            f(flat, &index, &centre);
+            // Advance the last dimension (stride 1), carrying leftwards.
+            for j in (0..d).rev() {
+                index[j] += 1;
+                if index[j] < self.bins[j] {
+                    centre[j] = self.axis_centre(j, index[j]);
+                    break;
+                }
+                index[j] = 0;
+                centre[j] = self.axis_centre(j, 0);
+            }
+        }
+    }
+
     /// Writes the centre of flat cell `index` into `out` (length [`Grid::dim`]).
     pub fn centre_into(&self, index: usize, out: &mut [f64]) -> Result<()> {
         check_len("grid centre buffer", self.dim(), out.len())?;
@@ -286,6 +309,23 @@ impl Grid {
 #[allow(clippy::unwrap_used)] // a failed unwrap is a failed test
 mod tests {
     use super::*;
+
+    #[test]
+    fn walking_the_cells_gives_each_ones_indices_and_centre() {
+        let grid = Grid::new(vec![-1.0, 0.0, 2.0], vec![1.0, 0.3, 5.0], vec![3, 1, 4]).unwrap();
+        let mut seen = 0;
+        let mut want = vec![0.0; 3];
+        grid.for_each_cell(|i, index, centre| {
+            assert_eq!(i, seen);
+            for (j, &k) in index.iter().enumerate() {
+                assert_eq!(k, (i / grid.strides()[j]) % grid.bins()[j]);
+            }
+            grid.centre_into(i, &mut want).unwrap();
+            assert_eq!(centre, want.as_slice());
+            seen += 1;
+        });
+        assert_eq!(seen, grid.cell_count());
+    }
 
     #[test]
     fn validates_each_dimension() {

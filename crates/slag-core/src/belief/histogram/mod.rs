@@ -157,11 +157,12 @@ impl HistogramBelief {
             ));
         }
         let mut out = vec![0.0; self.grid.bins()[dim]];
-        for (i, &p) in self.p.iter().enumerate() {
-            if let Some(o) = out.get_mut(self.grid.axis_index(i, dim)) {
+        let p = &self.p;
+        self.grid.for_each_cell(|i, index, _| {
+            if let (Some(o), Some(&p)) = (out.get_mut(index[dim]), p.get(i)) {
                 *o += p;
             }
-        }
+        });
         Ok(out)
     }
 
@@ -274,13 +275,15 @@ impl Belief for HistogramBelief {
 
     /// The mass of the cells whose centre satisfies `inside`.
     fn mass_where(&self, inside: &mut dyn FnMut(&[f64]) -> bool) -> f64 {
-        let mut centre = vec![0.0; self.grid.dim()];
         let mut mass = 0.0;
-        for (i, &p) in self.p.iter().enumerate() {
-            if p > 0.0 && self.grid.centre_into(i, &mut centre).is_ok() && inside(&centre) {
-                mass += p;
+        let p = &self.p;
+        self.grid.for_each_cell(|i, _, centre| {
+            if let Some(&p) = p.get(i) {
+                if p > 0.0 && inside(centre) {
+                    mass += p;
+                }
             }
-        }
+        });
         mass
     }
 
