@@ -179,3 +179,41 @@ fn planned_tip_moves_as_the_world_paddle_does_even_into_the_target() {
     }
     assert!(touched, "the test drive never reached the target");
 }
+
+/// The observation's exact derivatives (dual numbers) against central
+/// finite differences of the range itself, near both faces, the pressed
+/// corner and a gap, where the smoothing makes them largest.
+#[test]
+fn observation_derivatives_match_finite_differences() {
+    use slag_core::model::{finite_difference_jacobian, finite_difference_jacobian_derivatives};
+    let target = BoxPose::target(Point2::new(0.02, 0.36), 0.05);
+    let m = model(true_line(&target), 0.005);
+    let states = [
+        // Tip over the target's face, the occluder flush on its left.
+        dvector![0.05, 0.1, 0.0, 0.0, 0.0, 0.0],
+        // Over the pressed corner, the occluder turned and set back.
+        dvector![0.021, 0.2, 0.0, -0.003, 0.01, 0.05],
+        // Over a 4 cm gap, occluder in front.
+        dvector![-0.01, 0.15, 0.01, -0.05, -0.02, -0.1],
+        // Over the occluder's face.
+        dvector![-0.1, 0.05, -0.02, -0.01, 0.0, 0.08],
+    ];
+    for x in &states {
+        let exact = Observation::jacobian(&m, x).unwrap();
+        let fd = finite_difference_jacobian("H", x, |xp| m.observe(xp)).unwrap();
+        assert!(exact.norm() > 0.1, "{x}: the range barely moves: {exact}");
+        assert!(
+            (&exact - &fd).norm() <= 1e-6 * (1.0 + fd.norm()),
+            "{x}: {exact} vs {fd}"
+        );
+        let second = m.jacobian_derivatives(x).unwrap();
+        let fd2 =
+            finite_difference_jacobian_derivatives(x, |xp| Observation::jacobian(&m, xp)).unwrap();
+        for (j, (e, f)) in second.iter().zip(&fd2).enumerate() {
+            assert!(
+                (e - f).norm() <= 1e-4 * (1.0 + f.norm()),
+                "{x}, d/dx{j}: {e} vs {f}"
+            );
+        }
+    }
+}

@@ -9,7 +9,8 @@
 //! annealed between solves. The tracking model (the full scan, exact
 //! geometry) is separate.
 
-use nalgebra::{DMatrix, DVector, Point2, Vector2, dvector};
+use nalgebra::{DMatrix, DVector, Point2, SVector, Vector2, dvector};
+use num_dual::{Dual2SVec64, DualNum, DualSVec64};
 use serde::{Deserialize, Serialize};
 
 use super::state::BeliefGeometry;
@@ -20,6 +21,11 @@ use slag_core::model::{ActionBounds, Dynamics, Goal, Observation, StateLayout};
 
 fn logistic(s: f64) -> f64 {
     1.0 / (1.0 + (-s).exp())
+}
+
+/// [`logistic`] of a dual number (the same operations).
+fn logistic_of<D: DualNum<Primitive = f64> + Copy>(s: D) -> D {
+    (D::from(1.0) + (-s).exp()).recip()
 }
 
 /// `ln(1 + eˣ)` without overflow.
@@ -152,19 +158,32 @@ impl PlanningModel {
 
     /// The smooth forward-ray range for tip `tip` and uncertain state `w`.
     pub fn ray_range(&self, tip: &Point2<f64>, w: &[f64]) -> f64 {
+        self.ray_range_of([tip.x, tip.y], [w[0], w[1], w[2], w[3]])
+    }
+
+    /// [`PlanningModel::ray_range`] of `x = (tip, w)` in any dual-number
+    /// type, for its exact derivatives (`f64` itself for the value).
+    fn ray_range_of<D: DualNum<Primitive = f64> + Copy>(&self, tip: [D; 2], w: [D; 4]) -> D {
         let l = self.smoothing_m();
-        let o = self.laser_origin(tip);
+        let (ox, oy) = (tip[0], tip[1] - self.laser_offset_m);
         let r_max = self.max_range_m;
-        let face = |corner: Point2<f64>, angle: f64| {
-            // Where the vertical ray x = o.x meets the face line.
-            let a = (o.x - corner.x) / angle.cos();
-            (a, corner.y + a * angle.sin() - o.y)
+        let line = &self.geometry.line;
+        let (e1, e2) = (line.along(), line.normal());
+        // Where the vertical ray x = o.x meets a face line through `corner`
+        // at `angle` (`cos`, `sin`): the coordinate along it and the range.
+        let face = |cx: D, cy: D, cos: D, sin: D| {
+            let a = (ox - cx) / cos;
+            (a, cy + a * sin - oy)
         };
-        let (a_t, r_t) = face(self.geometry.target_corner(w), self.geometry.target_angle());
-        let (a_o, r_o) = face(
-            self.geometry.occluder_corner(w),
-            self.geometry.occluder_angle(w),
+        let (tcx, tcy) = (w[0] * e1.x + line.origin.x, w[0] * e1.y + line.origin.y);
+        let angle = line.angle_rad;
+        let (a_t, r_t) = face(tcx, tcy, D::from(angle.cos()), D::from(angle.sin()));
+        let (ocx, ocy) = (
+            tcx + w[1] * e1.x + w[2] * e2.x,
+            tcy + w[1] * e1.y + w[2] * e2.y,
         );
+        let occ_angle = w[3] + angle;
+        let (a_o, r_o) = face(ocx, ocy, occ_angle.cos(), occ_angle.sin());
         // Each face runs from its known corner away from the other box; its
         // far end (the unknown width) is not modelled, so it cannot inform
         // a plan (SCENARIO.md: a box's far edge says nothing of the corner).
@@ -175,10 +194,11 @@ impl PlanningModel {
         // at the shared corner; weights are normalised, so where the faces
         // overlap under the ray the range is their average (rare: the
         // placements keep the occluder left of the target).
-        let w_t = logistic(a_t / l);
-        let w_o = logistic(-a_o / l);
-        let gap = self.geometry.target_corner(w).x - self.geometry.occluder_corner(w).x;
-        let w_gap = (1.0 - w_t) * (1.0 - w_o) * logistic((gap - 3.0 * l) / l);
+        let w_t = logistic_of(a_t / l);
+        let w_o = logistic_of(-a_o / l);
+        let gap = tcx - ocx;
+        let one = D::from(1.0);
+        let w_gap = (one - w_t) * (one - w_o) * logistic_of((gap - 3.0 * l) / l);
         (w_o * r_o + w_t * r_t + w_gap * r_max) / (w_o + w_t + w_gap)
     }
 }
@@ -220,6 +240,34 @@ impl Observation for PlanningModel {
         check_len("box state", 6, x.len())?;
         let tip = Point2::new(x[0], x[1]);
         Ok(dvector![self.ray_range(&tip, &[x[2], x[3], x[4], x[5]])])
+    }
+
+    /// Exact, by forward-mode dual numbers (`num_dual::gradient`).
+    fn jacobian(&self, x: &DVector<f64>) -> Result<DMatrix<f64>> {
+        check_len("box state", 6, x.len())?;
+        let v = SVector::<f64, 6>::from_column_slice(x.as_slice());
+        let (_, g) = num_dual::gradient(
+            |v: SVector<DualSVec64<6>, 6>| {
+                self.ray_range_of([v[0], v[1]], [v[2], v[3], v[4], v[5]])
+            },
+            &v,
+        );
+        Ok(DMatrix::from_row_slice(1, 6, g.as_slice()))
+    }
+
+    /// Exact: the rows of the range's Hessian (`num_dual::hessian`).
+    fn jacobian_derivatives(&self, x: &DVector<f64>) -> Result<Vec<DMatrix<f64>>> {
+        check_len("box state", 6, x.len())?;
+        let v = SVector::<f64, 6>::from_column_slice(x.as_slice());
+        let (_, _, h) = num_dual::hessian(
+            |v: SVector<Dual2SVec64<6>, 6>| {
+                self.ray_range_of([v[0], v[1]], [v[2], v[3], v[4], v[5]])
+            },
+            &v,
+        );
+        Ok((0..6)
+            .map(|j| DMatrix::from_fn(1, 6, |_, k| h[(k, j)]))
+            .collect())
     }
 
     fn noise_covariance(&self) -> DMatrix<f64> {
