@@ -278,10 +278,11 @@ impl Belief for HistogramBelief {
         let mut mass = 0.0;
         let p = &self.p;
         self.grid.for_each_cell(|i, _, centre| {
-            if let Some(&p) = p.get(i) {
-                if p > 0.0 && inside(centre) {
-                    mass += p;
-                }
+            if let Some(&p) = p.get(i)
+                && p > 0.0
+                && inside(centre)
+            {
+                mass += p;
             }
         });
         mass
