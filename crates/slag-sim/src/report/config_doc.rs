@@ -307,7 +307,7 @@ const DOCS: &[(&str, &str)] = &[
     ),
     (
         "planner.target_guard_probability",
-        "Guard the paddle's motion: a control step that would take the paddle past the target's fitted front line where the belief gives the target's face more than this probability under it is stopped at the line. `0 ≤ p < 1`; 0 never guards. Default `0.05` (choice, measured: most failures used to shove the target, which the tracking model holds on its line; with the paper's grid and per-ray corner spread the guard took hard failures of 10 cm or more from 10 to 6 of 36 but successes from 20 to 17; all the defaults give hard 52/72 on seeds 0–71, 6 failures of 10 cm or more).",
+        "Guard the paddle's motion: a control step that would take the paddle past the target's fitted front line where the belief gives the target's face more than this probability under it is stopped at the line. `0 ≤ p < 1`; 0 never guards. Default `0.05` (choice, measured: most failures used to shove the target, which the tracking model holds on its line; with the paper's grid and per-ray corner spread the guard took hard failures of 10 cm or more from 10 to 6 of 36 but successes from 20 to 17; all the defaults give hard 52/72 on seeds 0–71, 5 failures of 10 cm or more).",
     ),
     ("planner.controller.planner", "Settings of plan creation."),
     (

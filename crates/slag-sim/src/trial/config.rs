@@ -37,7 +37,7 @@ pub struct BoxPlannerConfig {
     /// paper's grid and per-ray corner spread, hard seeds 0–35, the guard
     /// took failures of 10 cm or more from 10 to 6 but successes from 20
     /// to 17, the overconfident belief then blocking needed pushes; all
-    /// the defaults give hard 52/72 on seeds 0–71, 6 failures of 10 cm or
+    /// the defaults give hard 52/72 on seeds 0–71, 5 failures of 10 cm or
     /// more).
     pub target_guard_probability: f64,
 }
