@@ -452,18 +452,23 @@ mod tests {
         }
     }
 
-    #[test]
-    fn the_two_dimensional_factor_matches_quadrature() {
-        // δ_θ ~ N(0, p) by Gauss–Hermite-free brute force: a fine grid
-        // over ±8 standard deviations, δ_y over its interval.
-        let prior = OffsetPrior::new(0.024, 0.036, 0.0);
-        let sums = OffsetSums {
+    /// Sums like those of a scan whose occluder explains a few dozen rays.
+    fn typical_sums() -> OffsetSums {
+        OffsetSums {
             a_yy: 2.5e5,
             a_yt: 1.5e4,
             a_tt: 2.0e3,
             b_y: 1.2e3,
             b_t: -60.0,
-        };
+        }
+    }
+
+    #[test]
+    fn the_two_dimensional_factor_matches_quadrature() {
+        // δ_θ ~ N(0, p) by Gauss–Hermite-free brute force: a fine grid
+        // over ±8 standard deviations, δ_y over its interval.
+        let prior = OffsetPrior::new(0.024, 0.036, 0.0);
+        let sums = typical_sums();
         let sd = prior.var_dtheta.sqrt();
         let n = 4000;
         let h = 16.0 * sd / n as f64;
@@ -491,13 +496,7 @@ mod tests {
 
     #[test]
     fn the_flush_mixture_is_the_prior_mixture_of_both_parts() {
-        let sums = OffsetSums {
-            a_yy: 2.5e5,
-            a_yt: 1.5e4,
-            a_tt: 2.0e3,
-            b_y: 1.2e3,
-            b_t: -60.0,
-        };
+        let sums = typical_sums();
         let (h_y, h_t) = (0.024, 0.036);
         let off = OffsetPrior::new(h_y, h_t, 0.0);
         let on = OffsetPrior::new(h_y, h_t, 0.3);
