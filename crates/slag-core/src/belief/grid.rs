@@ -241,36 +241,6 @@ impl Grid {
         Some(index)
     }
 
-    /// The cells among which the histogram filter's process update splits
-    /// the mass of a state moved to `point`: multilinearly between the
-    /// centres that bracket it on every axis, clamped to the grid (at most
-    /// `2^dim` cells; only those that get a positive share). Empty if
-    /// `point` has the wrong length or a NaN.
-    pub fn splat_support(&self, point: &[f64]) -> Vec<usize> {
-        if point.len() != self.dim() || point.iter().any(|x| x.is_nan()) {
-            return Vec::new();
-        }
-        let mut cells = vec![0usize];
-        for (j, &x) in point.iter().enumerate() {
-            let top = self.bins[j] - 1;
-            // Cell k's centre at bin coordinate k, as in the splat.
-            let c = ((x - self.lower[j]) / self.widths[j] - 0.5).clamp(0.0, top as f64);
-            let k0 = (c as usize).min(top.saturating_sub(1));
-            let frac = c - k0 as f64;
-            let mut next = Vec::with_capacity(cells.len() * 2);
-            for cell in &cells {
-                if frac < 1.0 {
-                    next.push(cell + k0 * self.strides[j]);
-                }
-                if frac > 0.0 {
-                    next.push(cell + (k0 + 1) * self.strides[j]);
-                }
-            }
-            cells = next;
-        }
-        cells
-    }
-
     /// Every cell centre, row-major (`cell_count() × dim()` values), in flat-index order.
     pub fn all_centres(&self) -> Vec<f64> {
         let d = self.dim();

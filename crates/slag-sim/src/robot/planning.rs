@@ -19,12 +19,8 @@ use slag_core::Result;
 use slag_core::error::check_len;
 use slag_core::model::{ActionBounds, Dynamics, Goal, Observation, StateLayout};
 
-fn logistic(s: f64) -> f64 {
-    1.0 / (1.0 + (-s).exp())
-}
-
-/// [`logistic`] of a dual number (the same operations).
-fn logistic_of<D: DualNum<Primitive = f64> + Copy>(s: D) -> D {
+/// The logistic step `1/(1 + e^{−s})`, of an `f64` or of a dual number.
+fn logistic<D: DualNum<Primitive = f64> + Copy>(s: D) -> D {
     (D::from(1.0) + (-s).exp()).recip()
 }
 
@@ -194,11 +190,11 @@ impl PlanningModel {
         // at the shared corner; weights are normalised, so where the faces
         // overlap under the ray the range is their average (rare: the
         // placements keep the occluder left of the target).
-        let w_t = logistic_of(a_t / l);
-        let w_o = logistic_of(-a_o / l);
+        let w_t = logistic(a_t / l);
+        let w_o = logistic(-a_o / l);
         let gap = tcx - ocx;
         let one = D::from(1.0);
-        let w_gap = (one - w_t) * (one - w_o) * logistic_of((gap - 3.0 * l) / l);
+        let w_gap = (one - w_t) * (one - w_o) * logistic((gap - 3.0 * l) / l);
         (w_o * r_o + w_t * r_t + w_gap * r_max) / (w_o + w_t + w_gap)
     }
 }

@@ -213,39 +213,6 @@ pub(crate) fn blur_axis(grid: &Grid, kernel: &BlurKernel, input: &[f64], output:
 mod tests {
     use super::*;
 
-    /// `Grid::splat_support` names exactly the cells the splat gives mass
-    /// to, inside, on and outside the grid.
-    #[test]
-    fn splat_support_is_where_the_splat_puts_mass() {
-        let grid = Grid::new(vec![0.0, -1.0, 2.0], vec![4.0, 2.0, 3.0], vec![4, 3, 1]).unwrap();
-        let points = [
-            [1.75, 0.0, 2.5],
-            [0.5, 0.5, 2.5],
-            [-3.0, 9.0, 2.5],
-            [4.0, -1.0, 2.9],
-            [3.5, 1.5, 2.0],
-            [2.0, 0.25, 7.0],
-        ];
-        for p in points {
-            let mut out = vec![0.0; grid.cell_count()];
-            splat(
-                &grid,
-                &p,
-                &[1.0],
-                0.0,
-                &mut out,
-                &mut SplatScratch::default(),
-            );
-            let mut massive: Vec<usize> = (0..out.len()).filter(|&i| out[i] > 0.0).collect();
-            let mut support = grid.splat_support(&p);
-            massive.sort_unstable();
-            support.sort_unstable();
-            assert_eq!(support, massive, "{p:?}");
-        }
-        assert!(grid.splat_support(&[1.0, f64::NAN, 2.5]).is_empty());
-        assert!(grid.splat_support(&[1.0]).is_empty());
-    }
-
     #[test]
     fn kernel_variance_is_matched() {
         for sigma in [0.1, 0.3, 0.7, 1.0, 2.5, 6.0] {
