@@ -2,7 +2,8 @@
 //! paper's 20 000-bin grid and on the default 44 000-bin grid: the batch
 //! log-likelihood alone (the grid's fast path) and one whole
 //! `HistogramFilter::update` (no push: the process update is skipped), for
-//! an easy and a hard scene.
+//! an easy and a hard scene. Each iteration is a scan as the first after a
+//! push (the offset memory is forgotten before it).
 //!
 //! ```sh
 //! cargo bench -p slag-sim --bench filter_update
@@ -59,13 +60,19 @@ fn bench(c: &mut Criterion) {
         let s = setup(config, contingency, 3);
         let cells = s.filter.grid().cell_count();
         let mut out = vec![0.0; cells];
+        // Every iteration sees the scan as the first since a push: the
+        // offset memory would otherwise sum the same scan ever more often.
         group.bench_function(format!("log_likelihood_batch_{name}_{cells}_cells"), |b| {
-            b.iter(|| {
-                s.filter
-                    .model()
-                    .log_likelihood_batch(&s.tip, s.filter.centres(), &s.z, &mut out)
-                    .expect("batch")
-            })
+            b.iter_batched(
+                || s.filter.model().forget_offsets(),
+                |()| {
+                    s.filter
+                        .model()
+                        .log_likelihood_batch(&s.tip, s.filter.centres(), &s.z, &mut out)
+                        .expect("batch")
+                },
+                BatchSize::SmallInput,
+            )
         });
         let prior = HistogramBelief::uniform(s.filter.grid().clone());
         let transition = Transition {
@@ -75,7 +82,10 @@ fn bench(c: &mut Criterion) {
         };
         group.bench_function(format!("update_{name}_{cells}_cells"), |b| {
             b.iter_batched(
-                || prior.clone(),
+                || {
+                    s.filter.model().forget_offsets();
+                    prior.clone()
+                },
                 |mut belief| {
                     s.filter
                         .update(&mut belief, &transition, &s.z)

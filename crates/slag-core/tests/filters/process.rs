@@ -194,3 +194,96 @@ fn a_model_is_told_how_much_of_each_cells_mass_moved_in() {
         );
     }
 }
+
+/// A 1-D world in which the states in `[lo, hi)` move one bin right, and
+/// which records every state it is asked to propagate.
+struct MovesOnly {
+    lo: f64,
+    hi: f64,
+    asked: std::sync::Mutex<Vec<f64>>,
+}
+
+impl MovesOnly {
+    fn new(lo: f64, hi: f64) -> Self {
+        Self {
+            lo,
+            hi,
+            asked: std::sync::Mutex::new(Vec::new()),
+        }
+    }
+}
+
+impl TrackingModel for MovesOnly {
+    fn layout(&self) -> StateLayout {
+        StateLayout::new(0, 1)
+    }
+    fn expected_observation(&self, _: &[f64], x: &[f64]) -> slag_core::Result<DVector<f64>> {
+        Ok(DVector::from_column_slice(x))
+    }
+    fn log_likelihood(&self, _: &[f64], _: &[f64], _: &[f64]) -> slag_core::Result<f64> {
+        Ok(0.0)
+    }
+    fn propagate(&self, _: &Transition<'_>, x: &[f64], out: &mut [f64]) -> slag_core::Result<bool> {
+        self.asked.lock().unwrap().push(x[0]);
+        if (self.lo..self.hi).contains(&x[0]) {
+            out[0] = x[0] + 0.1;
+            Ok(true)
+        } else {
+            Ok(false)
+        }
+    }
+}
+
+/// Ten bins of 0.1 with bin 3 at `e^-1000` and bin 7 at `e^-2000` of the
+/// others (both far below the process floor, 1e-200).
+fn with_negligible_bins() -> HistogramBelief {
+    let grid = Arc::new(Grid::new(vec![0.0], vec![1.0], vec![10]).unwrap());
+    let mut log_p = vec![0.0; 10];
+    log_p[3] = -1000.0;
+    log_p[7] = -2000.0;
+    HistogramBelief::from_log_probabilities(grid, log_p).unwrap()
+}
+
+#[test]
+fn cells_without_mass_are_not_propagated_when_others_move() {
+    let mut belief = with_negligible_bins();
+    let filter = HistogramFilter::new(MovesOnly::new(0.0, 1.0), belief.grid().clone()).unwrap();
+    assert!(filter.predict(&mut belief, &moved_by(&[0.0])).unwrap());
+    let mut asked = filter.model().asked.lock().unwrap().clone();
+    asked.sort_by(f64::total_cmp);
+    let expected: Vec<f64> = [0, 1, 2, 4, 5, 6, 8, 9]
+        .iter()
+        .map(|k| 0.05 + 0.1 * *k as f64)
+        .collect();
+    assert_eq!(asked.len(), expected.len(), "{asked:?}");
+    assert!(
+        asked
+            .iter()
+            .zip(&expected)
+            .all(|(a, e)| (a - e).abs() < 1e-12)
+    );
+    // They keep their place at the floor: held, not lost.
+    assert!(belief.log_probabilities()[3].is_finite());
+    assert!(belief.log_probabilities()[7].is_finite());
+}
+
+#[test]
+fn a_move_of_a_cell_without_mass_still_runs_the_process_update() {
+    // Only bin 7's state moves: the update runs (and lifts bin 3, which
+    // does not move, to the floor), as when every cell is propagated.
+    let mut belief = with_negligible_bins();
+    let before = belief.log_probabilities()[3];
+    let filter = HistogramFilter::new(MovesOnly::new(0.7, 0.8), belief.grid().clone()).unwrap();
+    assert!(filter.predict(&mut belief, &moved_by(&[0.0])).unwrap());
+    let after = belief.log_probabilities()[3];
+    assert!(after > before + 100.0, "{before} → {after}");
+    // No cell moves: nothing happens, and every cell was asked.
+    let mut belief = with_negligible_bins();
+    let filter = HistogramFilter::new(MovesOnly::new(2.0, 3.0), belief.grid().clone()).unwrap();
+    assert!(!filter.predict(&mut belief, &moved_by(&[0.0])).unwrap());
+    assert_eq!(filter.model().asked.lock().unwrap().len(), 10);
+    assert_eq!(
+        belief.log_probabilities(),
+        with_negligible_bins().log_probabilities()
+    );
+}

@@ -27,8 +27,10 @@ use crate::error::{Error, Result, check_finite, check_len};
 ///   boundary: the truncated kernel's width is tuned so its variance is
 ///   `σ²`; dimensions under 0.1 bin are skipped). The update runs on linear probabilities. Cells
 ///   below [`PROCESS_RELATIVE_FLOOR`](crate::belief::PROCESS_RELATIVE_FLOOR)
-///   (1e-200) of the most probable cell's mass are not moved (their mass
-///   is negligible, and arithmetic on subnormal numbers is ~100× slower);
+///   (1e-200) of the most probable cell's mass are not moved, and
+///   `propagate` is asked of them only whether they move, and only when no
+///   other cell does (their mass is negligible, and arithmetic on
+///   subnormal numbers is ~100× slower);
 ///   every cell that had mass before is held at least at that level, so
 ///   no cell is lost to underflow and a wrongly discounted cell can
 ///   recover when later measurements favour it.
@@ -168,15 +170,30 @@ impl<M: TrackingModel> HistogramFilter<M> {
         let mut any_moved = false;
         s.carried.clear();
         s.carried.resize(n, 0.0);
+        // Cells at or below the cutoff are not splatted, so where they
+        // would move is not needed: only whether any cell moves at all
+        // (then the update runs, and lifts every cell to the floor), which
+        // is asked of them only if no cell with mass moved.
+        let p_max = belief.p.iter().fold(0.0_f64, |m, &v| m.max(v));
+        let cutoff = p_max * PROCESS_RELATIVE_FLOOR;
         for ((centre, out), (carried, &p)) in self
             .centres
             .chunks_exact(d)
             .zip(s.moved.chunks_exact_mut(d))
             .zip(s.carried.iter_mut().zip(&belief.p))
         {
-            if self.model.propagate(transition, centre, out)? {
+            if p > cutoff && self.model.propagate(transition, centre, out)? {
                 any_moved = true;
                 *carried = p;
+            }
+        }
+        if !any_moved {
+            let mut probe = vec![0.0; d];
+            for (centre, &p) in self.centres.chunks_exact(d).zip(&belief.p) {
+                if p <= cutoff && self.model.propagate(transition, centre, &mut probe)? {
+                    any_moved = true;
+                    break;
+                }
             }
         }
         if !any_moved {
@@ -188,8 +205,6 @@ impl<M: TrackingModel> HistogramFilter<M> {
         )?;
         s.mass.resize(n, 0.0);
         s.spare.resize(n, 0.0);
-        let p_max = belief.p.iter().fold(0.0_f64, |m, &v| m.max(v));
-        let cutoff = p_max * PROCESS_RELATIVE_FLOOR;
         splat(
             &self.grid,
             &s.moved,

@@ -80,6 +80,11 @@ pub(crate) struct GridLayout {
     /// recurs along `u`).
     u_step: Option<f64>,
     pairs: Vec<Vec<(usize, usize)>>,
+    /// Per `(s, dx)` bin pair (index `i·n_dx + j`), its place in `pairs`
+    /// read in order: the fast path visits the cells of one `(dθ, dy)` in
+    /// that order, and per-cell state it keeps (the offset memory) is
+    /// stored in visiting order, see [`GridLayout::slot`].
+    pair_rank: Vec<usize>,
 }
 
 impl GridLayout {
@@ -131,6 +136,10 @@ impl GridLayout {
             }
             _ => None,
         };
+        let mut pair_rank = vec![0; s.len() * dx.len()];
+        for (rank, &(i, j)) in pairs.iter().flatten().enumerate() {
+            pair_rank[i * dx.len() + j] = rank;
+        }
         Ok(Self {
             s,
             dx,
@@ -139,7 +148,23 @@ impl GridLayout {
             u,
             u_step,
             pairs,
+            pair_rank,
         })
+    }
+
+    /// The place of grid cell `cell` (flat index) in the fast path's
+    /// visiting order: orientation `dθ` slowest, then `dy`, then the `(s,
+    /// dx)` pairs by occluder position. Per-cell state read and written
+    /// once per scan is kept in this order, so that a scan walks it
+    /// front to back instead of striding across it (`None` beyond the
+    /// grid).
+    pub fn slot(&self, cell: usize) -> Option<usize> {
+        let (n_dy, n_th) = (self.dy.len(), self.dtheta.len());
+        let l = cell % n_th;
+        let k = (cell / n_th) % n_dy;
+        let pair = cell / (n_th * n_dy);
+        let rank = self.pair_rank.get(pair)?;
+        Some((l * n_dy + k) * self.pair_rank.len() + rank)
     }
 
     /// The number of distinct occluder configurations.
@@ -939,7 +964,7 @@ impl Occluders {
 /// `out` (flat-index order; `out.len()` must be the cell count). With
 /// `memory` (and an offset prior in `faces`), each cell's offset factor is
 /// the predictive one given the scans `memory` holds, and this scan is
-/// added to it.
+/// added to it (`memory` is indexed by [`GridLayout::slot`]).
 pub(crate) fn log_likelihoods(
     layout: &GridLayout,
     faces: &BoxFaces,
@@ -988,6 +1013,8 @@ pub(crate) fn log_likelihoods(
             .map(|frame| OccluderFace::new(frame, hit_var, layout.u_step, rays));
         for (k, &dy) in layout.dy.iter().enumerate() {
             occ.begin();
+            // This `(dθ, dy)`'s first slot (see `GridLayout::slot`).
+            let mut slot = (l * n_dy + k) * layout.pair_rank.len();
             for (m, &u) in layout.u.iter().enumerate() {
                 let corner = faces.occluder_corner(u, dy);
                 for (f, face) in occ_faces.iter().enumerate() {
@@ -1019,16 +1046,17 @@ pub(crate) fn log_likelihoods(
                     let factor = match (prior, memory.as_deref_mut()) {
                         (Some(p), Some(mem)) => mem.observe(
                             p,
-                            cell,
+                            slot,
                             &if corrected { sums.plus(&delta) } else { sums },
                             flush,
                         ),
                         (Some(p), None) if corrected => p.ln_factor_in(&sums.plus(&delta), flush),
                         _ => o_factor,
                     };
+                    slot += 1;
                     let value = target.ll[i] + o_ll + paired + factor;
-                    if let Some(slot) = out.get_mut(cell) {
-                        *slot = value;
+                    if let Some(o) = out.get_mut(cell) {
+                        *o = value;
                     }
                 }
             }
@@ -1096,6 +1124,36 @@ mod tests {
                     (o - direct).abs() <= 1e-12 * direct.abs().max(1e-300),
                     "z {z} μ {m}: {o} vs {direct}"
                 );
+            }
+        }
+    }
+
+    #[test]
+    fn slots_number_the_cells_in_visiting_order() {
+        let grid = Grid::new(
+            vec![-0.12, -0.228, -0.12, -0.18],
+            vec![0.12, 0.012, 0.12, 0.18],
+            vec![4, 3, 2, 3],
+        )
+        .unwrap();
+        let layout = GridLayout::new(&grid).unwrap();
+        let n = grid.cell_count();
+        let mut seen = vec![false; n];
+        for cell in 0..n {
+            let slot = layout.slot(cell).unwrap();
+            assert!(!seen[slot], "slot {slot} given twice");
+            seen[slot] = true;
+        }
+        assert_eq!(layout.slot(n), None);
+        // The visiting order of `log_likelihoods`.
+        let mut expected = 0;
+        for l in 0..3 {
+            for k in 0..2 {
+                for &(i, j) in layout.pairs.iter().flatten() {
+                    let cell = ((i * 3 + j) * 2 + k) * 3 + l;
+                    assert_eq!(layout.slot(cell), Some(expected));
+                    expected += 1;
+                }
             }
         }
     }

@@ -460,13 +460,13 @@ impl TrackingModel for BoxTracking {
     fn cells_moved(&self, moved_in: &[f64], mass: &[f64]) -> Result<()> {
         if let (Some(offsets), OffsetMemoryReset::PushedCells) = (&self.offsets, self.reset) {
             check_len("moved-in mass", mass.len(), moved_in.len())?;
-            offsets.forget_cells(
+            offsets.forget_slots(
                 moved_in
                     .iter()
                     .zip(mass)
                     .enumerate()
                     .filter(|(_, (m_in, m))| **m_in > 0.5 * **m)
-                    .map(|(c, _)| c),
+                    .filter_map(|(c, _)| self.layout.slot(c)),
             );
         }
         Ok(())

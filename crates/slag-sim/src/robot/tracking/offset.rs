@@ -107,7 +107,8 @@ impl OffsetSums {
 }
 
 /// Each grid cell's offset sums over the scans seen since it was cleared,
-/// and `ln F` of them.
+/// and `ln F` of them, indexed by the cell's slot (the fast path's visiting
+/// order, `GridLayout::slot`).
 #[derive(Debug, Clone, Default, PartialEq)]
 pub(crate) struct OffsetMemory {
     sums: Vec<OffsetSums>,
@@ -117,8 +118,8 @@ pub(crate) struct OffsetMemory {
 impl OffsetMemory {
     /// Forgets every scan.
     pub fn clear(&mut self) {
-        self.sums.clear();
-        self.ln_f.clear();
+        self.sums.fill(OffsetSums::default());
+        self.ln_f.fill(0.0);
     }
 
     /// Makes room for `cells` cells (forgetting everything if the count
@@ -130,15 +131,15 @@ impl OffsetMemory {
         }
     }
 
-    /// Forgets the scans recorded for `cell` (nothing if out of range).
-    pub fn forget_cell(&mut self, cell: usize) {
-        if let (Some(sums), Some(ln_f)) = (self.sums.get_mut(cell), self.ln_f.get_mut(cell)) {
+    /// Forgets the scans recorded for slot `slot` (nothing if out of range).
+    pub fn forget_slot(&mut self, slot: usize) {
+        if let (Some(sums), Some(ln_f)) = (self.sums.get_mut(slot), self.ln_f.get_mut(slot)) {
             *sums = OffsetSums::default();
             *ln_f = 0.0;
         }
     }
 
-    /// Records a scan's sums `scan` for `cell` (in range after
+    /// Records a scan's sums `scan` for slot `cell` (in range after
     /// [`OffsetMemory::ensure`]) and returns its predictive factor `ln
     /// F(S + s) − ln F(S)`. `flush` is the cell's offset to the flush pose, if it holds it (see
     /// [`OffsetPrior::flush_offset`]).
@@ -146,7 +147,7 @@ impl OffsetMemory {
     pub fn observe(
         &mut self,
         prior: &OffsetPrior,
-        cell: usize,
+        slot: usize,
         scan: &OffsetSums,
         flush: Option<[f64; 2]>,
     ) -> f64 {
@@ -154,7 +155,7 @@ impl OffsetMemory {
             // Nothing on the occluder's front face: F(S + 0)/F(S) = 1.
             return 0.0;
         }
-        let (Some(sums), Some(ln_f)) = (self.sums.get_mut(cell), self.ln_f.get_mut(cell)) else {
+        let (Some(sums), Some(ln_f)) = (self.sums.get_mut(slot), self.ln_f.get_mut(slot)) else {
             return prior.ln_factor_in(scan, flush);
         };
         *sums = sums.plus(scan);
@@ -193,11 +194,11 @@ impl SharedOffsetMemory {
         self.stale.store(true, std::sync::atomic::Ordering::Relaxed);
     }
 
-    /// Forgets the scans recorded for `cells` only.
-    pub fn forget_cells(&self, cells: impl IntoIterator<Item = usize>) {
+    /// Forgets the scans recorded for `slots` only.
+    pub fn forget_slots(&self, slots: impl IntoIterator<Item = usize>) {
         let mut memory = self.lock();
-        for cell in cells {
-            memory.forget_cell(cell);
+        for slot in slots {
+            memory.forget_slot(slot);
         }
     }
 }
