@@ -155,12 +155,39 @@ fn fast_grid_path_matches_the_state_by_state_path() -> Result<(), SimError> {
     spread.filter.beam.flush_probability = 0.3;
     spread.filter.grid = FilterGridConfig::paper();
     for config in [ScenarioConfig::default(), spread] {
-        fast_grid_path_matches_for(&config)?;
+        fast_grid_path_matches_for(&config, Vector2::new(0.03, 0.03), 2)?;
     }
     Ok(())
 }
 
-fn fast_grid_path_matches_for(config: &ScenarioConfig) -> Result<(), SimError> {
+/// With the occluder's far side modelled, the two paths agree too, with
+/// the paddle moving left past the pair's far end so that rays meet it;
+/// and they differ from the model without it (the far side is met).
+#[test]
+fn fast_grid_path_matches_with_the_far_side() -> Result<(), SimError> {
+    let mut far = ScenarioConfig::default();
+    far.filter.beam.occluder_far_side = true;
+    let left = Vector2::new(-0.05, 0.01);
+    let with = fast_grid_path_matches_for(&far, left, 5)?;
+    let without = fast_grid_path_matches_for(&ScenarioConfig::default(), left, 5)?;
+    let changed = with
+        .iter()
+        .zip(&without)
+        .filter(|(a, b)| a.iter().zip(b.iter()).any(|(x, y)| (x - y).abs() > 1e-6))
+        .count();
+    assert!(changed > 0, "the far side changed no scan's likelihoods");
+    Ok(())
+}
+
+/// Checks the fast path against the state-by-state one on an easy and a
+/// hard scene, at `steps` poses `velocity` apart (one second each);
+/// returns the fast path's log-likelihoods per scene and pose.
+fn fast_grid_path_matches_for(
+    config: &ScenarioConfig,
+    velocity: Vector2<f64>,
+    steps: usize,
+) -> Result<Vec<Vec<f64>>, SimError> {
+    let mut scans = Vec::new();
     let config = config.clone();
     let grid = Arc::new(config.filter.grid.to_grid()?);
     for (contingency, seed) in [(Contingency::Easy, 3), (Contingency::Hard, 5)] {
@@ -170,7 +197,7 @@ fn fast_grid_path_matches_for(config: &ScenarioConfig) -> Result<(), SimError> {
         let model = BoxTracking::new(&config, true_line(&config, &scene))?;
         let filter = HistogramFilter::new(model, grid.clone())?;
         let states = filter.centres().to_vec();
-        for step in 0..2 {
+        for step in 0..steps {
             let tip = tip_of(&world);
             let z = world.scan(&mut rng).ranges;
             let n = grid.cell_count();
@@ -195,12 +222,13 @@ fn fast_grid_path_matches_for(config: &ScenarioConfig) -> Result<(), SimError> {
                     "{contingency} seed {seed} step {step} cell {c}: fast {f}, generic {s}"
                 );
             }
+            scans.push(fast);
             for _ in 0..10 {
-                world.step(Vector2::new(0.03, 0.03))?;
+                world.step(velocity)?;
             }
         }
     }
-    Ok(())
+    Ok(scans)
 }
 
 /// The cell of the grid that holds `w`.

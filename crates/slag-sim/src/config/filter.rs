@@ -215,6 +215,19 @@ pub struct BeamConfig {
     /// that the cells putting the occluder out of view do not, and near
     /// the face the belief moves to those. Default `0.0` (off).
     pub flush_probability: f64,
+    /// Whether the occluder's far side (the side face at the end of its
+    /// unknown width) is modelled: a return from behind the front line,
+    /// beyond the occluder's end, that a far side at an admissible width
+    /// and depth would give is explained by it (in profile, as the widths
+    /// are), if it lies at least four hit σ behind the target's line and
+    /// beyond the front face's crossing. Left out, such returns favour the
+    /// cells whose occluder's front face is turned or extended to reach
+    /// them, or whose target's near side sits where the occluder's far side
+    /// is (hard seeds 8 and 18 fail that way). Default `false` (measured,
+    /// hard seeds 0–71: 52 / 72 with it, as without; it fixes seeds 8, 18,
+    /// 30 and 41 and loses 5, 21, 48 and 66: one far side placed per ray
+    /// is not one width shared by the scan).
+    pub occluder_far_side: bool,
 }
 
 /// Which cells' remembered occluder-offset evidence a push forgets (see
@@ -268,6 +281,7 @@ impl Default for BeamConfig {
             corner_spread: false,
             offset_memory_reset: OffsetMemoryReset::PushedCells,
             flush_probability: 0.0,
+            occluder_far_side: false,
         }
     }
 }

@@ -245,6 +245,10 @@ const DOCS: &[(&str, &str)] = &[
         "With `bin_width_spread` and a shared occluder offset (`per_scan` or `across_scans`), the prior probability, in `[0, 1)`, that the occluder is exactly flush with the target (aligned, at the same depth: a pair pushed together) in the cells whose `dy` and `dθ` bins hold that pose. `0` integrates the offset uniformly over every cell: a flush occluder the scans pin down then pays an Occam factor that the cells putting the occluder out of view do not, and near the face the belief moves to those. Default `0.0` (off).",
     ),
     (
+        "scenario.filter.beam.occluder_far_side",
+        "Whether the occluder's far side (the side face at the end of its unknown width) is modelled: a return from behind the front line, beyond the occluder's end, that a far side at an admissible width and depth would give is explained by it (in profile, as the widths are). if it lies at least four hit σ behind the target's line and beyond the front face's crossing. Left out, such returns favour the cells whose occluder's front face is turned or extended to reach them, or whose target's near side sits where the occluder's far side is (hard seeds 8 and 18 fail that way). Default `false` (measured, hard seeds 0–71: 52 / 72 with it, as without; it fixes seeds 8, 18, 30 and 41 and loses 5, 21, 48 and 66: one far side placed per ray is not one width shared by the scan).",
+    ),
+    (
         "scenario.filter.process_noise.s_m",
         "Along `s` (m). Default `0.0`: the target is assumed not pushed.",
     ),

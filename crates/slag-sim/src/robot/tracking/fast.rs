@@ -43,6 +43,7 @@ use super::beam::{
     second_front_term,
 };
 use super::faces::{FaceFrame, FaceRay};
+use super::far_side::FarSide;
 use super::generic::Rays;
 use super::offset::{OffsetMemory, OffsetPrior, OffsetSums};
 use super::scene::BoxFaces;
@@ -694,6 +695,8 @@ struct Occluders {
     /// `1/σ²`.
     sums: Vec<OffsetSums>,
     inv_var: f64,
+    /// Per position, whether the far side meets the current ray.
+    far_hit: Vec<bool>,
 }
 
 impl Occluders {
@@ -714,6 +717,7 @@ impl Occluders {
             fold,
             sums: vec![OffsetSums::default(); nu],
             inv_var,
+            far_hit: vec![false; nu],
         }
     }
 
@@ -735,9 +739,12 @@ impl Occluders {
     /// Evaluates both faces on ray `r` at every position and records the
     /// positions reached.
     #[inline(never)]
+    #[allow(clippy::too_many_arguments)]
     fn ray(
         &mut self,
         faces: &[OccluderFace; 2],
+        far: Option<&FarSide>,
+        reachable: bool,
         r: usize,
         even: bool,
         reading: &RayReading,
@@ -747,11 +754,30 @@ impl Occluders {
             faces[0].positions(r, &self.affine[0], even),
             faces[1].positions(r, &self.affine[1], even),
         ];
-        let all = spans[0].hull(&spans[1]);
+        // The positions whose far side meets the reading (its component is
+        // the same at every one of them).
+        let mut far_span = Span::EMPTY;
+        let mut far_component = Component::NONE;
+        if let Some(far) = far {
+            let front = &faces[0].rays[r];
+            if reachable && front.visible && front.dt < 0.0 {
+                for (m, hit) in self.far_hit.iter_mut().enumerate() {
+                    *hit = match far.component(front, self.k[0][m], self.j[0][m], reading) {
+                        Some(c) => {
+                            far_span.add(m);
+                            far_component = c;
+                            true
+                        }
+                        None => false,
+                    };
+                }
+            }
+        }
+        let all = spans[0].hull(&spans[1]).hull(&far_span);
         if all.is_empty() {
             return;
         }
-        let mut any = false;
+        let mut any = !far_span.is_empty();
         for (f, face) in faces.iter().enumerate() {
             let col = &mut self.column[f];
             // `fill` writes `q` over its span; zero the rest of the hull.
@@ -766,6 +792,17 @@ impl Occluders {
                 &mut col.mu,
                 &mut col.beta,
             );
+        }
+        if !far_span.is_empty() {
+            let [front, side] = &mut self.column;
+            for m in far_span.lo..=far_span.hi {
+                if self.far_hit[m] {
+                    front.q[m] = 0.0;
+                    side.q[m] = far_component.q;
+                    side.mu[m] = far_component.mu;
+                    side.beta[m] = far_component.beta;
+                }
+            }
         }
         // With every term 0 the ray leaves the products at 1: it matters
         // only where a paired target bin may reach it (for `both`).
@@ -1007,6 +1044,18 @@ pub(crate) fn log_likelihoods(
             }
         }
     }
+    // Whether each reading can be the occluder's far side's (see
+    // `far_side`): a property of the ray alone.
+    let reachable: Vec<bool> = rays
+        .dirs
+        .iter()
+        .zip(rays.readings)
+        .map(|(d, reading)| {
+            faces
+                .far_side()
+                .is_some_and(|far| far.reachable(&rays.laser, d, reading))
+        })
+        .collect();
     for (l, &dtheta) in layout.dtheta.iter().enumerate() {
         let occ_faces = faces
             .occluder_frames(dtheta)
@@ -1026,8 +1075,16 @@ pub(crate) fn log_likelihoods(
             for f in 0..2 {
                 occ.affine[f] = AffineAnchors::of(&occ.k[f], &occ.j[f]);
             }
-            for r in 0..n {
-                occ.ray(&occ_faces, r, even, &rays.readings[r], prior.is_some());
+            for (r, (reading, &far)) in rays.readings.iter().zip(&reachable).enumerate() {
+                occ.ray(
+                    &occ_faces,
+                    faces.far_side(),
+                    far,
+                    r,
+                    even,
+                    reading,
+                    prior.is_some(),
+                );
             }
             let offset = prior.map(|_| (&occ_faces[0], rays));
             let flush = prior.and_then(|p| p.flush_offset(dy, dtheta));

@@ -53,13 +53,25 @@ impl StateFaces {
     }
 
     /// The target's and the occluder's components on one ray.
+    /// `reachable`: whether the reading can be the occluder's far side's
+    /// (`FarSide::reachable`).
     fn components(
         &self,
+        faces: &BoxFaces,
         rays: &[FaceRay; 4],
         reading: &RayReading,
+        reachable: bool,
     ) -> (BoxComponents, BoxComponents) {
         let c = |f: usize| rays[f].component(self.anchors[f].0, self.anchors[f].1, reading);
-        (exclusive([c(0), c(1)]), exclusive([c(2), c(3)]))
+        let far = faces.far_side().filter(|_| reachable).and_then(|far| {
+            let (k, j) = self.anchors[2];
+            far.component(&rays[2], k, j, reading)
+        });
+        let occluder = match far {
+            Some(side) => [Component::NONE, side],
+            None => exclusive([c(2), c(3)]),
+        };
+        (exclusive([c(0), c(1)]), occluder)
     }
 }
 
@@ -93,7 +105,10 @@ pub(crate) fn ray_terms<'a>(
         .zip(rays.readings)
         .map(move |(d, reading)| {
             let face_rays = state.rays(d, hit_var);
-            let (t, o) = state.components(&face_rays, reading);
+            let reachable = faces
+                .far_side()
+                .is_some_and(|far| far.reachable(&rays.laser, d, reading));
+            let (t, o) = state.components(faces, &face_rays, reading, reachable);
             let rho = pair_ratio(&t, &o);
             if faces.offset().is_some() && !reading.no_return {
                 let term = second_front_term(&t, &o);

@@ -68,6 +68,7 @@
 
 mod beam;
 mod faces;
+mod far_side;
 mod fast;
 mod generic;
 mod offset;
@@ -179,6 +180,10 @@ impl BoxTracking {
                 (config.filter.beam.occluder_offset != OccluderOffset::PerRay)
                     .then_some(config.filter.beam.flush_probability),
                 config.filter.beam.corner_spread,
+            )
+            .with_far_side(
+                config.filter.beam.occluder_far_side,
+                4.0 * config.filter.hit_sigma_m(config),
             ),
             beam: BeamParams::new(config),
             laser,

@@ -8,15 +8,17 @@
 //!   `dθ` (`f₁`, `f₂`); its front face runs along `−f₁` for its width and
 //!   its right side along `f₂` for its depth.
 //!
-//! The faces beyond the unknown widths (the target's right side, the
-//! occluder's left side) and the back faces are not modelled: a ray that
-//! passes a front face beyond the box's width meets what is behind it (the
-//! other box, or nothing).
+//! The target's far (right) side and the back faces are not modelled: a
+//! ray that passes the target's front face beyond its width meets what is
+//! behind it (the other box, or nothing). The occluder's far (left) side,
+//! at its unknown width, is met in profile (see `far_side`) when
+//! `filter.beam.occluder_far_side` is on.
 
 use nalgebra::{Point2, Vector2};
 use slag_core::belief::Grid;
 
 use super::faces::{CellSpread, Extent, FaceFrame};
+use super::far_side::FarSide;
 use super::offset::OffsetPrior;
 use crate::config::GeometryConfig;
 use crate::robot::FrontLine;
@@ -33,6 +35,7 @@ pub(crate) struct BoxFaces {
     target_spread: CellSpread,
     occluder_spread: CellSpread,
     offset: Option<OffsetPrior>,
+    far_side: Option<FarSide>,
 }
 
 impl BoxFaces {
@@ -91,7 +94,29 @@ impl BoxFaces {
             offset: common_offset
                 .filter(|_| bin_spread)
                 .map(|flush| OffsetPrior::new(width(2), width(3), flush)),
+            far_side: None,
         }
+    }
+
+    /// With `on`, the occluder's far side is modelled (see `far_side`),
+    /// met only by readings at least `margin` (m) behind the lines.
+    pub fn with_far_side(self, on: bool, margin: f64) -> Self {
+        Self {
+            far_side: on.then_some(FarSide {
+                width: Extent::uniform(self.width.certain, self.width.max),
+                depth_max: self.depth.max,
+                margin,
+                origin: self.origin,
+                e2: self.e2,
+            }),
+            ..self
+        }
+    }
+
+    /// The occluder's far side, when it is modelled.
+    #[inline]
+    pub fn far_side(&self) -> Option<&FarSide> {
+        self.far_side.as_ref()
     }
 
     /// The prior of the occluder's offset within a cell, when it is
