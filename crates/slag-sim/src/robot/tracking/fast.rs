@@ -909,8 +909,9 @@ impl Occluders {
     /// `ln Π ρ_r / (ρ_T,r ρ_O,r)` over the rays both the target at bin `i`
     /// and the occluder at position `m` reach; with `offset` (the faces'
     /// per-ray constants and the rays), the change those rays make to the
-    /// position's offset sums is added to `delta`.
-    #[inline(never)]
+    /// position's offset sums is added to `delta`. (Inline: most cells
+    /// share no ray, and are answered without a call.)
+    #[inline(always)]
     fn both(
         &self,
         target: &TargetTable,
@@ -923,6 +924,20 @@ impl Occluders {
         if span.is_empty() {
             return 0.0;
         }
+        self.both_on(target, i, m, span, offset, delta)
+    }
+
+    /// [`Occluders::both`] over the rays of `span` (not empty).
+    #[inline(never)]
+    fn both_on(
+        &self,
+        target: &TargetTable,
+        i: usize,
+        m: usize,
+        span: Span,
+        offset: Option<(&OccluderFace, &Rays<'_>)>,
+        delta: &mut OffsetSums,
+    ) -> f64 {
         let (nu, nt) = (self.product.len(), target.n_rays);
         let [s_qf, s_muf, s_bf, s_qs, s_mus, s_bs, s_rho] = &self.store;
         let t_comps = &target.comps[i * nt..][..nt];
