@@ -133,36 +133,6 @@ fn a_bin_far_below_the_mode_survives_motion_and_recovers() {
     assert_eq!(belief.map_index(), 7);
 }
 
-/// A 1-D world in which only the states left of 0.5 move, by one bin to
-/// the right, and which records what the filter tells it of the move.
-struct HalfShift {
-    told: std::sync::Mutex<Option<(Vec<f64>, Vec<f64>)>>,
-}
-
-impl TrackingModel for HalfShift {
-    fn layout(&self) -> StateLayout {
-        StateLayout::new(0, 1)
-    }
-    fn expected_observation(&self, _: &[f64], x: &[f64]) -> slag_core::Result<DVector<f64>> {
-        Ok(DVector::from_column_slice(x))
-    }
-    fn log_likelihood(&self, _: &[f64], _: &[f64], _: &[f64]) -> slag_core::Result<f64> {
-        Ok(0.0)
-    }
-    fn propagate(&self, _: &Transition<'_>, x: &[f64], out: &mut [f64]) -> slag_core::Result<bool> {
-        if x[0] < 0.5 {
-            out[0] = x[0] + 0.1;
-            Ok(true)
-        } else {
-            Ok(false)
-        }
-    }
-    fn cells_moved(&self, moved_in: &[f64], mass: &[f64]) -> slag_core::Result<()> {
-        *self.told.lock().unwrap() = Some((moved_in.to_vec(), mass.to_vec()));
-        Ok(())
-    }
-}
-
 #[test]
 fn a_model_is_told_how_much_of_each_cells_mass_moved_in() {
     // Ten bins of 0.1 on [0, 1], mass k + 1 in bin k: bins 0–4 move one
@@ -173,10 +143,7 @@ fn a_model_is_told_how_much_of_each_cells_mass_moved_in() {
     })
     .unwrap();
     let p = belief.probabilities().to_vec();
-    let model = HalfShift {
-        told: std::sync::Mutex::new(None),
-    };
-    let filter = HistogramFilter::new(model, grid).unwrap();
+    let filter = HistogramFilter::new(MovesOnly::new(0.0, 0.5), grid).unwrap();
     assert!(filter.predict(&mut belief, &moved_by(&[0.0])).unwrap());
     let (moved_in, mass) = filter.model().told.lock().unwrap().clone().unwrap();
     for k in 0..10 {
@@ -196,11 +163,13 @@ fn a_model_is_told_how_much_of_each_cells_mass_moved_in() {
 }
 
 /// A 1-D world in which the states in `[lo, hi)` move one bin right, and
-/// which records every state it is asked to propagate.
+/// which records every state it is asked to propagate and what the filter
+/// tells it of the move.
 struct MovesOnly {
     lo: f64,
     hi: f64,
     asked: std::sync::Mutex<Vec<f64>>,
+    told: std::sync::Mutex<Option<(Vec<f64>, Vec<f64>)>>,
 }
 
 impl MovesOnly {
@@ -209,6 +178,7 @@ impl MovesOnly {
             lo,
             hi,
             asked: std::sync::Mutex::new(Vec::new()),
+            told: std::sync::Mutex::new(None),
         }
     }
 }
@@ -231,6 +201,10 @@ impl TrackingModel for MovesOnly {
         } else {
             Ok(false)
         }
+    }
+    fn cells_moved(&self, moved_in: &[f64], mass: &[f64]) -> slag_core::Result<()> {
+        *self.told.lock().unwrap() = Some((moved_in.to_vec(), mass.to_vec()));
+        Ok(())
     }
 }
 
