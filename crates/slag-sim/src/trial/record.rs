@@ -19,9 +19,7 @@ use slag_core::model::Dynamics;
 /// The belief's marginal over each of its dimensions (empty where the
 /// belief cannot give one).
 fn marginals(belief: &HistogramBelief) -> Vec<Vec<f64>> {
-    (0..belief.dim())
-        .map(|d| belief.marginal(d).unwrap_or_default())
-        .collect()
+    belief.marginals()
 }
 
 /// Completes a record from the truth it was scanned in: the first record

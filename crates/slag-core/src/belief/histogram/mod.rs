@@ -166,12 +166,29 @@ impl HistogramBelief {
         Ok(out)
     }
 
+    /// Every dimension's marginal, in one pass over the cells (each equal
+    /// to [`HistogramBelief::marginal`] of its dimension, bit for bit).
+    pub fn marginals(&self) -> Vec<Vec<f64>> {
+        let mut out: Vec<Vec<f64>> = self.grid.bins().iter().map(|&n| vec![0.0; n]).collect();
+        let p = &self.p;
+        self.grid.for_each_cell(|i, index, _| {
+            if let Some(&p) = p.get(i) {
+                for (o, &k) in out.iter_mut().zip(index) {
+                    if let Some(o) = o.get_mut(k) {
+                        *o += p;
+                    }
+                }
+            }
+        });
+        out
+    }
+
     /// The mean over cell centres.
     pub fn mean(&self) -> DVector<f64> {
         let d = self.grid.dim();
         let mut mean = DVector::zeros(d);
-        for j in 0..d {
-            let marginal = self.marginal(j).unwrap_or_default();
+        let marginals = self.marginals();
+        for (j, marginal) in marginals.iter().enumerate().take(d) {
             mean[j] = marginal
                 .iter()
                 .enumerate()

@@ -139,3 +139,22 @@ fn samples_respect_the_threshold_and_the_distinctness_rule() {
         Err(Error::InvalidArgument { .. })
     ));
 }
+
+#[test]
+fn marginals_against_hand_values_and_each_marginal() {
+    // 2 × 3 cells with p ∝ 1..6 in flat (row-major) order.
+    let grid = Arc::new(Grid::new(vec![0.0, 0.0], vec![1.0, 1.0], vec![2, 3]).unwrap());
+    let log_p: Vec<f64> = (1..=6).map(|k| (k as f64).ln()).collect();
+    let belief = HistogramBelief::from_log_probabilities(grid, log_p).unwrap();
+    let all = belief.marginals();
+    let near = |a: &[f64], b: &[f64]| a.iter().zip(b).all(|(x, y)| (x - y).abs() < 1e-15);
+    assert!(near(&all[0], &[6.0 / 21.0, 15.0 / 21.0]), "{:?}", all[0]);
+    assert!(
+        near(&all[1], &[5.0 / 21.0, 7.0 / 21.0, 9.0 / 21.0]),
+        "{:?}",
+        all[1]
+    );
+    for (d, m) in all.iter().enumerate() {
+        assert_eq!(m, &belief.marginal(d).unwrap());
+    }
+}
