@@ -16,12 +16,6 @@ use crate::error::SimError;
 use crate::robot::{BeliefGeometry, PlanningModel};
 use slag_core::model::Dynamics;
 
-/// The belief's marginal over each of its dimensions (empty where the
-/// belief cannot give one).
-fn marginals(belief: &HistogramBelief) -> Vec<Vec<f64>> {
-    belief.marginals()
-}
-
 /// Completes a record from the truth it was scanned in: the first record
 /// (the scan before any motion) from the scene, later ones from the
 /// control step before their scan.
@@ -140,7 +134,7 @@ impl<'a> Recorder<'a> {
             true_target: None,
             true_occluder: None,
             pushing_occluder: false,
-            marginals: marginals(belief),
+            marginals: belief.marginals(),
         });
         Ok(())
     }
@@ -220,7 +214,7 @@ impl Observer<HistogramBelief> for Recorder<'_> {
             true_target: None,
             true_occluder: None,
             pushing_occluder: false,
-            marginals: marginals(event.belief),
+            marginals: event.belief.marginals(),
         });
     }
 

@@ -187,8 +187,7 @@ impl HistogramBelief {
     pub fn mean(&self) -> DVector<f64> {
         let d = self.grid.dim();
         let mut mean = DVector::zeros(d);
-        let marginals = self.marginals();
-        for (j, marginal) in marginals.iter().enumerate().take(d) {
+        for (j, marginal) in self.marginals().iter().enumerate() {
             mean[j] = marginal
                 .iter()
                 .enumerate()

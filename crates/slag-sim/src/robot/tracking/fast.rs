@@ -738,13 +738,13 @@ impl Occluders {
 
     /// Evaluates both faces on ray `r` at every position and records the
     /// positions reached.
+    /// `far`: the occluder's far side, if the reading can be its
+    /// (`FarSide::reachable`).
     #[inline(never)]
-    #[allow(clippy::too_many_arguments)]
     fn ray(
         &mut self,
         faces: &[OccluderFace; 2],
         far: Option<&FarSide>,
-        reachable: bool,
         r: usize,
         even: bool,
         reading: &RayReading,
@@ -760,7 +760,7 @@ impl Occluders {
         let mut far_component = Component::NONE;
         if let Some(far) = far {
             let front = &faces[0].rays[r];
-            if reachable && front.visible && front.dt < 0.0 {
+            if front.visible && front.dt < 0.0 {
                 for (m, hit) in self.far_hit.iter_mut().enumerate() {
                     *hit = match far.component(front, self.k[0][m], self.j[0][m], reading) {
                         Some(c) => {
@@ -1061,14 +1061,14 @@ pub(crate) fn log_likelihoods(
     }
     // Whether each reading can be the occluder's far side's (see
     // `far_side`): a property of the ray alone.
-    let reachable: Vec<bool> = rays
+    let far_sides: Vec<Option<&FarSide>> = rays
         .dirs
         .iter()
         .zip(rays.readings)
         .map(|(d, reading)| {
             faces
                 .far_side()
-                .is_some_and(|far| far.reachable(&rays.laser, d, reading))
+                .filter(|far| far.reachable(&rays.laser, d, reading))
         })
         .collect();
     for (l, &dtheta) in layout.dtheta.iter().enumerate() {
@@ -1090,16 +1090,8 @@ pub(crate) fn log_likelihoods(
             for f in 0..2 {
                 occ.affine[f] = AffineAnchors::of(&occ.k[f], &occ.j[f]);
             }
-            for (r, (reading, &far)) in rays.readings.iter().zip(&reachable).enumerate() {
-                occ.ray(
-                    &occ_faces,
-                    faces.far_side(),
-                    far,
-                    r,
-                    even,
-                    reading,
-                    prior.is_some(),
-                );
+            for (r, (reading, &far)) in rays.readings.iter().zip(&far_sides).enumerate() {
+                occ.ray(&occ_faces, far, r, even, reading, prior.is_some());
             }
             let offset = prior.map(|_| (&occ_faces[0], rays));
             let flush = prior.and_then(|p| p.flush_offset(dy, dtheta));

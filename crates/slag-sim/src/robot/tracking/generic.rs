@@ -10,6 +10,7 @@ use super::beam::{
     second_front_term,
 };
 use super::faces::{FaceFrame, FaceRay};
+use super::far_side::FarSide;
 use super::offset::OffsetSums;
 use super::scene::BoxFaces;
 
@@ -52,18 +53,17 @@ impl StateFaces {
         self.frames.map(|f| f.ray(d, hit_var))
     }
 
-    /// The target's and the occluder's components on one ray.
-    /// `reachable`: whether the reading can be the occluder's far side's
+    /// The target's and the occluder's components on one ray; `far`: the
+    /// occluder's far side, if the reading can be its
     /// (`FarSide::reachable`).
     fn components(
         &self,
-        faces: &BoxFaces,
+        far: Option<&FarSide>,
         rays: &[FaceRay; 4],
         reading: &RayReading,
-        reachable: bool,
     ) -> (BoxComponents, BoxComponents) {
         let c = |f: usize| rays[f].component(self.anchors[f].0, self.anchors[f].1, reading);
-        let far = faces.far_side().filter(|_| reachable).and_then(|far| {
+        let far = far.and_then(|far| {
             let (k, j) = self.anchors[2];
             far.component(&rays[2], k, j, reading)
         });
@@ -105,10 +105,10 @@ pub(crate) fn ray_terms<'a>(
         .zip(rays.readings)
         .map(move |(d, reading)| {
             let face_rays = state.rays(d, hit_var);
-            let reachable = faces
+            let far = faces
                 .far_side()
-                .is_some_and(|far| far.reachable(&rays.laser, d, reading));
-            let (t, o) = state.components(faces, &face_rays, reading, reachable);
+                .filter(|far| far.reachable(&rays.laser, d, reading));
+            let (t, o) = state.components(far, &face_rays, reading);
             let rho = pair_ratio(&t, &o);
             if faces.offset().is_some() && !reading.no_return {
                 let term = second_front_term(&t, &o);

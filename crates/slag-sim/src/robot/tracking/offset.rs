@@ -139,7 +139,7 @@ impl OffsetMemory {
         }
     }
 
-    /// Records a scan's sums `scan` for slot `cell` (in range after
+    /// Records a scan's sums `scan` for `slot` (in range after
     /// [`OffsetMemory::ensure`]) and returns its predictive factor `ln
     /// F(S + s) − ln F(S)`. `flush` is the cell's offset to the flush pose, if it holds it (see
     /// [`OffsetPrior::flush_offset`]).

@@ -103,7 +103,7 @@ impl BoxFaces {
     pub fn with_far_side(self, on: bool, margin: f64) -> Self {
         Self {
             far_side: on.then_some(FarSide {
-                width: Extent::uniform(self.width.certain, self.width.max),
+                width: self.width,
                 depth_max: self.depth.max,
                 margin,
                 origin: self.origin,
