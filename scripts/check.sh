@@ -23,4 +23,10 @@ python3 -m venv "$venv"
 "$venv/bin/python" -m pip install --quiet --upgrade pip
 MATURIN_PEP517_ARGS="--profile ${SLAG_WHEEL_PROFILE:-dev}" \
     "$venv/bin/python" -m pip install --quiet ".[test]"
-"$venv/bin/python" -m pytest -q -p no:cacheprovider tests
+# The CLI-agreement test runs the `slag` binary that `cargo test --workspace`
+# has just built. Left to itself it would run `cargo build -p slag-cli`, whose
+# features are resolved for that one package (no numpy/pyo3 in the graph) and
+# so differ from the workspace's: on a clean checkout that rebuilds nalgebra,
+# rapier, Clarabel and our crates, about four minutes of CI.
+SLAG_CLI="$PWD/target/debug/slag" \
+    "$venv/bin/python" -m pytest -q -p no:cacheprovider tests
