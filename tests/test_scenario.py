@@ -315,6 +315,15 @@ def test_experiment_writes_and_resumes(tmp_path):
     assert seen == [True], "a re-run skips finished trials"
 
 
+def test_experiment_refuses_a_directory_of_another_configuration(tmp_path):
+    config = {"planner": {"controller": {"max_updates": 5}}}
+    slag.run_experiment(config, out=tmp_path, trials=1, contingencies=["easy"], jobs=1)
+    other = {"planner": {"controller": {"max_updates": 6}}}
+    with pytest.raises(slag.ConfigError, match="max_updates"):
+        slag.run_experiment(other, out=tmp_path, trials=1, contingencies=["easy"], jobs=1)
+    assert json.loads((tmp_path / "config.json").read_text())["planner"]["controller"]["max_updates"] == 5
+
+
 def test_progress_callback_exception_propagates(tmp_path):
     def progress(summary, cached):
         raise RuntimeError("stop here")

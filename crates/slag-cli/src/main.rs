@@ -80,7 +80,8 @@ enum Command {
         /// Worker threads (default: the machine's cores).
         #[arg(long)]
         jobs: Option<usize>,
-        /// The output directory (re-running with it skips finished trials).
+        /// The output directory (re-running with it skips finished trials; one of
+        /// another configuration is an error).
         #[arg(long)]
         out: PathBuf,
         /// A TOML configuration (see `slag config`); defaults otherwise.

@@ -580,7 +580,8 @@ impl Progress for PyProgress {
 
 /// Runs the paper's experiment: seeds `0..trials` for each contingency on
 /// `jobs` threads, each trial written to `out` as it finishes (a re-run
-/// skips finished trials), then the summary files (GIL released).
+/// skips finished trials; an `out` holding another configuration's trials
+/// is a `ConfigError`), then the summary files (GIL released).
 ///
 /// Args:
 ///     config: a `Config`, a dict patch, or `None`.

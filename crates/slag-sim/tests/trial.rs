@@ -165,6 +165,49 @@ fn experiments_resume_and_do_not_depend_on_the_thread_count() {
     let _ = std::fs::remove_dir_all(&base);
 }
 
+/// Resuming into a directory of another configuration would mix trials of
+/// both: it is an error that names `out` and the first differing key, and
+/// it leaves the finished trials and their `config.json` as they were.
+#[test]
+fn resuming_with_another_configuration_is_an_error() {
+    let dir = std::env::temp_dir().join(format!("slag-exp-mismatch-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let mut config = TrialConfig::default();
+    config.planner.controller.max_updates = 5;
+    let plan = |config: &TrialConfig| ExperimentPlan {
+        config: config.clone(),
+        contingencies: vec![Contingency::Easy],
+        trials: 1,
+        jobs: 1,
+        out: dir.clone(),
+    };
+    run_experiment(&plan(&config), &Count::default()).unwrap();
+    let written = std::fs::read_to_string(dir.join("config.json")).unwrap();
+    let mut other = config.clone();
+    other.planner.controller.max_updates = 6;
+    let count = Count::default();
+    let err = run_experiment(&plan(&other), &count).unwrap_err();
+    assert!(
+        matches!(&err, SimError::InvalidConfig { field, reason }
+            if field == "out" && reason.contains("planner.controller.max_updates")),
+        "{err}"
+    );
+    assert_eq!(
+        *count.ran.lock().unwrap() + *count.cached.lock().unwrap(),
+        0
+    );
+    assert_eq!(
+        std::fs::read_to_string(dir.join("config.json")).unwrap(),
+        written
+    );
+    assert!(dir.join("trials/easy-0.json").exists());
+    // The same configuration still resumes.
+    let count = Count::default();
+    run_experiment(&plan(&config), &count).unwrap();
+    assert_eq!(*count.cached.lock().unwrap(), 1);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 #[test]
 fn bad_trial_configuration_names_the_field() {
     let err = TrialConfig::from_toml_str("[planner]\naction_repeat = 0\n").unwrap_err();

@@ -99,7 +99,10 @@ fn read_json<T: for<'de> Deserialize<'de>>(path: &Path) -> Option<T> {
 /// Runs every trial of `plan` not already finished in `plan.out`, on
 /// `plan.jobs` threads, and returns the summaries of all trials (finished
 /// before or now), ordered by contingency then seed. The first trial error
-/// stops the run (finished trials stay on disk) and is returned.
+/// stops the run (finished trials stay on disk) and is returned. A
+/// `plan.out` whose `config.json` holds another configuration is an
+/// [`SimError::InvalidConfig`] naming `out` (and the first differing key),
+/// before anything runs or is written.
 pub fn run_experiment(
     plan: &ExperimentPlan,
     progress: &dyn Progress,
@@ -108,7 +111,9 @@ pub fn run_experiment(
     if plan.jobs == 0 {
         return Err(SimError::invalid_config("jobs", "need at least one worker"));
     }
-    write_json_atomic(&plan.out.join("config.json"), &plan.config)?;
+    let config_path = plan.out.join("config.json");
+    check_same_config(&config_path, &plan.config)?;
+    write_json_atomic(&config_path, &plan.config)?;
     let work: Vec<(Contingency, u64)> = plan
         .contingencies
         .iter()
@@ -160,6 +165,62 @@ pub fn run_experiment(
     })?;
     all.sort_by_key(|s| (s.contingency, s.seed));
     Ok(all)
+}
+
+/// Errors (naming `out`) if `path` holds another configuration than
+/// `config`: the finished trials beside it were run with that one, and
+/// resuming would mix the two. Both are compared as the JSON
+/// `write_json_atomic` writes, so equal configurations compare equal
+/// whatever the float parser.
+fn check_same_config(path: &Path, config: &TrialConfig) -> Result<(), SimError> {
+    let Ok(old) = std::fs::read_to_string(path) else {
+        return Ok(());
+    };
+    let io = |e: serde_json::Error| SimError::Io {
+        path: path.display().to_string(),
+        reason: e.to_string(),
+    };
+    let old: serde_json::Value = serde_json::from_str(&old).map_err(io)?;
+    let new = serde_json::to_string_pretty(config).map_err(io)?;
+    let new: serde_json::Value = serde_json::from_str(&new).map_err(io)?;
+    match first_difference(&old, &new, String::new()) {
+        None => Ok(()),
+        Some(key) => Err(SimError::invalid_config(
+            "out",
+            format!(
+                "`{}` holds the trials of another configuration (they differ at `{key}`); \
+                 use another output directory, or remove that one to start again",
+                path.parent().unwrap_or(path).display()
+            ),
+        )),
+    }
+}
+
+/// The dotted path of the first place where `a` and `b` differ.
+fn first_difference(a: &serde_json::Value, b: &serde_json::Value, at: String) -> Option<String> {
+    use serde_json::Value;
+    let join = |key: &str| {
+        if at.is_empty() {
+            key.to_owned()
+        } else {
+            format!("{at}.{key}")
+        }
+    };
+    match (a, b) {
+        (Value::Object(x), Value::Object(y)) => x
+            .iter()
+            .find_map(|(k, v)| match y.get(k) {
+                Some(w) => first_difference(v, w, join(k)),
+                None => Some(join(k)),
+            })
+            .or_else(|| y.keys().find(|k| !x.contains_key(*k)).map(|k| join(k))),
+        _ if a == b => None,
+        _ => Some(if at.is_empty() {
+            "(the whole file)".into()
+        } else {
+            at
+        }),
+    }
 }
 
 fn run_one(
