@@ -218,3 +218,18 @@ fn flush_probability_is_validated() {
         TrialConfig::from_toml_str("[scenario.filter.beam]\nflush_probability = 0.3\n").is_ok()
     );
 }
+
+#[test]
+fn pressed_prior_is_validated() {
+    use slag_sim::trial::TrialConfig;
+    for bad in ["1.0", "-0.1", "nan", "inf"] {
+        let text = format!("[scenario.filter]\npressed_prior = {bad}\n");
+        let err = TrialConfig::from_toml_str(&text).err();
+        assert_eq!(
+            err.as_ref().and_then(SimError::field),
+            Some("filter.pressed_prior"),
+            "{bad}"
+        );
+    }
+    assert!(TrialConfig::from_toml_str("[scenario.filter]\npressed_prior = 0.5\n").is_ok());
+}

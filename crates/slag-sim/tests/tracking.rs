@@ -583,3 +583,68 @@ fn assert_spread(p: &[f64]) {
         "{p:.3?}: {supported} bins above 2 %"
     );
 }
+
+/// A pressed pair looks the same wherever its seam: with the paddle 2 cm
+/// in front of the face, every cell of the pressed pose (`dx = dy = dθ =
+/// 0`) whose seam the scans show must keep the same probability, scan
+/// after scan (the flush prior takes away the Occam factor of the
+/// occluder's pinned offset). With `occluder_faces_at_centre` they do, to
+/// 0.05 nats after 40 scans; with the occluder's faces spread per ray over
+/// its `dy`, `dθ` bins, the side that half the cell has protruding costs the
+/// cells whose seam is in view several nats.
+#[test]
+fn a_pressed_pairs_cells_are_equally_likely_wherever_the_seam() -> Result<(), SimError> {
+    let spread_of = |at_centre: bool| -> Result<f64, SimError> {
+        let mut config = ScenarioConfig::default();
+        config.filter.beam.flush_probability = 0.9;
+        config.filter.beam.occluder_faces_at_centre = at_centre;
+        config.validate()?;
+        let nominal = config.filter.nominal_size(&config);
+        let angle = 0.05f64;
+        let target = BoxPose::target(Point2::new(0.02, 0.36), angle);
+        let e1 = Vector2::new(angle.cos(), angle.sin());
+        let e2 = Vector2::new(-e1.y, e1.x);
+        let occluder = BoxPose::occluder(target.corner, angle);
+        let scene = common::scene(target, nominal, occluder, nominal);
+        let mut world = common::world(&scene)?;
+        let line = true_line(&config, &scene);
+        let grid = Arc::new(config.filter.grid.to_grid()?);
+        let model = BoxTracking::new(&config, line)?;
+        let filter = HistogramFilter::new(model, grid.clone())?;
+        let mut belief = HistogramBelief::uniform(grid.clone());
+        // Drive (without touching) to 2 cm in front of the seam, then scan.
+        let goal = scene.target.corner - 0.02 * e2;
+        for _ in 0..400 {
+            let d = goal - world.paddle_tip();
+            if d.norm() < 1e-3 {
+                break;
+            }
+            world.step(d * 10.0)?;
+        }
+        let mut rng = ChaCha8Rng::seed_from_u64(7);
+        for _ in 0..40 {
+            let z = world.scan(&mut rng).ranges;
+            filter.correct(&mut belief, &tip_of(&world), &z)?;
+        }
+        // The pressed cells whose seam lies within 4 cm of the tip.
+        let tip_along = (world.paddle_tip() - line.origin).dot(&e1);
+        let lp = belief.log_probabilities();
+        let values: Vec<f64> = grid
+            .axis_centres(0)?
+            .into_iter()
+            .filter(|s| (s - tip_along).abs() < 0.04)
+            .map(|s| lp[grid.index_of(&[s, 0.0, 0.0, 0.0]).unwrap()])
+            .collect();
+        assert!(values.len() >= 12, "{} cells", values.len());
+        let (lo, hi) = values
+            .iter()
+            .fold((f64::MAX, f64::MIN), |(lo, hi), v| (lo.min(*v), hi.max(*v)));
+        println!("faces at centre {at_centre}: log p {values:.2?}");
+        Ok(hi - lo)
+    };
+    let at_centre = spread_of(true)?;
+    assert!(at_centre < 0.05, "spread {at_centre} nats");
+    let spread = spread_of(false)?;
+    assert!(spread > 1.0, "spread per ray: only {spread} nats");
+    Ok(())
+}

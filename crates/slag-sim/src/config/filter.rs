@@ -228,6 +228,22 @@ pub struct BeamConfig {
     /// 30 and 41 and loses 5, 21, 48 and 66: one far side placed per ray
     /// is not one width shared by the scan).
     pub occluder_far_side: bool,
+    /// With the occluder's offset marginalised (`occluder_offset` other
+    /// than `"per_ray"`, and `bin_width_spread`), whether the occluder's
+    /// faces are otherwise taken at the cell centre: the coverage of both
+    /// its faces and the range of its side face, which `false` spreads per
+    /// ray over the cell's `dy` and `dθ` bins. Spread per ray, an occluder
+    /// flush with the target shows its side on the rays just past its
+    /// corner (half the cell has it protruding), although the scans have
+    /// pinned its offset at the flush pose: every cell whose seam is in view
+    /// pays for that on every scan, 2–12 nats over 100 scans of a static
+    /// pressed pair with the paddle at the face, and the belief leaves the
+    /// corners the scans show for those out of view. At the centre, the
+    /// cells of a pressed pair are equally likely wherever the seam (see
+    /// `tests/tracking.rs`). Default `false` (measured on hard seeds 0–71:
+    /// alone 43 / 72 against 52 / 72; with `pressed_prior = 0.5` and
+    /// `flush_probability = 0.9` see `filter.pressed_prior`).
+    pub occluder_faces_at_centre: bool,
 }
 
 /// Which cells' remembered occluder-offset evidence a push forgets (see
@@ -282,6 +298,7 @@ impl Default for BeamConfig {
             offset_memory_reset: OffsetMemoryReset::PushedCells,
             flush_probability: 0.0,
             occluder_far_side: false,
+            occluder_faces_at_centre: false,
         }
     }
 }
@@ -387,6 +404,21 @@ pub struct FilterConfig {
     pub process_noise: ProcessNoiseConfig,
     /// The front-face fit.
     pub ransac: RansacConfig,
+    /// The prior probability, in `[0, 1)`, that the occluder is pressed
+    /// against the target (`dx = dy = dθ = 0`: its front-right corner on
+    /// the target's front-left one, aligned), spread evenly over `s` on top
+    /// of a uniform belief ([`crate::robot::initial_belief`]): the prior of
+    /// a robot that expects either contingency. Under the uniform prior a
+    /// scan of one flat face is best explained by an occluder out of view
+    /// (every configuration the scan does not see stays possible there), so
+    /// the belief over `s` leaves the corners a pressed pair allows for
+    /// those that put the seam out of view. Default `0.0` (the paper:
+    /// uniform). Measured on hard seeds 0–71 against the defaults' 52 / 72:
+    /// `0.5` gives 42 / 72; with `beam.flush_probability = 0.9` 45 / 72;
+    /// with that and `beam.occluder_faces_at_centre` 49 / 72, and on seeds
+    /// 72–143 48 / 72 against the defaults' 45 / 72 (97 / 144 each; 13
+    /// failures of 10 cm or more against 15).
+    pub pressed_prior: f64,
 }
 
 impl FilterConfig {
@@ -453,6 +485,14 @@ impl FilterConfig {
             return Err(SimError::invalid_config(
                 "filter.beam.likelihood_exponent",
                 format!("must lie in (0, 1], got {gamma}"),
+            ));
+        }
+
+        let pressed = self.pressed_prior;
+        if !(0.0..1.0).contains(&pressed) {
+            return Err(SimError::invalid_config(
+                "filter.pressed_prior",
+                format!("must lie in [0, 1), got {pressed}"),
             ));
         }
 

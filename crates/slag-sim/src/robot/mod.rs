@@ -11,6 +11,7 @@
 //!   frame.
 
 mod planning;
+mod prior;
 mod push;
 mod ransac;
 mod seeds;
@@ -18,6 +19,7 @@ mod state;
 mod tracking;
 
 pub use planning::{PlanningModel, PlanningModelConfig};
+pub use prior::initial_belief;
 pub use push::PushModel;
 pub use ransac::{FrontFaceFit, average_scans, fit_front_face, fit_front_line, refit_front_face};
 pub use seeds::BoxSeeds;

@@ -28,13 +28,15 @@ use nalgebra::Point2;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
-use slag_core::belief::{HistogramBelief, HistogramFilter};
+use slag_core::belief::HistogramFilter;
 use slag_core::planner::{Controller, World};
 
 use crate::config::ScenarioConfig;
 use crate::contingency::{Contingency, sample_scene};
 use crate::error::SimError;
-use crate::robot::{BeliefGeometry, BoxSeeds, BoxTracking, PlanningModel, fit_front_line};
+use crate::robot::{
+    BeliefGeometry, BoxSeeds, BoxTracking, PlanningModel, fit_front_line, initial_belief,
+};
 use crate::world::PhysicsWorld;
 use record::{Recorder, TimedFilter};
 use tap::TappedWorld;
@@ -166,7 +168,7 @@ pub fn run_trial_observed(
     let grid = std::sync::Arc::new(scenario.filter.grid.to_grid()?);
     let filter =
         TimedFilter::new(HistogramFilter::new(tracking, grid.clone()).map_err(SimError::from)?);
-    let mut belief = HistogramBelief::uniform(grid);
+    let mut belief = initial_belief(scenario, grid)?;
     let known = world.known_state();
     filter
         .inner()

@@ -181,6 +181,7 @@ impl BoxTracking {
                     .then_some(config.filter.beam.flush_probability),
                 config.filter.beam.corner_spread,
             )
+            .with_occluder_faces_at_centre(config.filter.beam.occluder_faces_at_centre)
             .with_far_side(
                 config.filter.beam.occluder_far_side,
                 4.0 * config.filter.hit_sigma_m(config),

@@ -98,6 +98,24 @@ impl BoxFaces {
         }
     }
 
+    /// With `on` and the offset marginalised (see [`BoxFaces::new`]), the
+    /// occluder's `dy` and `dθ` within a cell are its front face's range's
+    /// alone: its faces' coverage and its side face's range are taken at
+    /// the cell centre instead of spread over those bins per ray.
+    pub fn with_occluder_faces_at_centre(self, on: bool) -> Self {
+        if !(on && self.offset.is_some()) {
+            return self;
+        }
+        Self {
+            occluder_spread: CellSpread {
+                normal: 0.0,
+                rotation: 0.0,
+                ..self.occluder_spread
+            },
+            ..self
+        }
+    }
+
     /// With `on`, the occluder's far side is modelled (see `far_side`),
     /// met only by readings at least `margin` (m) behind the lines.
     pub fn with_far_side(self, on: bool, margin: f64) -> Self {
