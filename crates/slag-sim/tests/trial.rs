@@ -205,6 +205,19 @@ fn resuming_with_another_configuration_is_an_error() {
     let count = Count::default();
     run_experiment(&plan(&config), &count).unwrap();
     assert_eq!(*count.cached.lock().unwrap(), 1);
+    // A file from a version without some setting says so.
+    let mut old: serde_json::Value = serde_json::from_str(&written).unwrap();
+    old["planner"]
+        .as_object_mut()
+        .unwrap()
+        .remove("action_repeat");
+    std::fs::write(dir.join("config.json"), old.to_string()).unwrap();
+    let err = run_experiment(&plan(&config), &Count::default()).unwrap_err();
+    assert!(
+        err.to_string()
+            .contains("lacks `planner.action_repeat`: written by an older version"),
+        "{err}"
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }
 

@@ -185,10 +185,10 @@ fn check_same_config(path: &Path, config: &TrialConfig) -> Result<(), SimError> 
     let new: serde_json::Value = serde_json::from_str(&new).map_err(io)?;
     match first_difference(&old, &new, String::new()) {
         None => Ok(()),
-        Some(key) => Err(SimError::invalid_config(
+        Some(difference) => Err(SimError::invalid_config(
             "out",
             format!(
-                "`{}` holds the trials of another configuration (they differ at `{key}`); \
+                "`{}` holds the trials of another configuration ({difference}); \
                  use another output directory, or remove that one to start again",
                 path.parent().unwrap_or(path).display()
             ),
@@ -196,7 +196,8 @@ fn check_same_config(path: &Path, config: &TrialConfig) -> Result<(), SimError> 
     }
 }
 
-/// The dotted path of the first place where `a` and `b` differ.
+/// Where `a` (the file's) and `b` (this run's) first differ: a dotted key
+/// and how.
 fn first_difference(a: &serde_json::Value, b: &serde_json::Value, at: String) -> Option<String> {
     use serde_json::Value;
     let join = |key: &str| {
@@ -211,15 +212,19 @@ fn first_difference(a: &serde_json::Value, b: &serde_json::Value, at: String) ->
             .iter()
             .find_map(|(k, v)| match y.get(k) {
                 Some(w) => first_difference(v, w, join(k)),
-                None => Some(join(k)),
+                None => Some(format!("it has `{}`, which this version does not", join(k))),
             })
-            .or_else(|| y.keys().find(|k| !x.contains_key(*k)).map(|k| join(k))),
+            .or_else(|| {
+                y.keys().find(|k| !x.contains_key(*k)).map(|k| {
+                    format!(
+                        "it lacks `{}`: written by an older version of slag",
+                        join(k)
+                    )
+                })
+            }),
         _ if a == b => None,
-        _ => Some(if at.is_empty() {
-            "(the whole file)".into()
-        } else {
-            at
-        }),
+        _ if at.is_empty() => Some("its config.json is not a configuration".into()),
+        _ => Some(format!("they differ at `{at}`")),
     }
 }
 
