@@ -111,8 +111,18 @@ fn load(path: Option<&PathBuf>, no_push: bool) -> Result<TrialConfig> {
 }
 
 fn summary_line(s: &TrialSummary) -> String {
+    // (The robot's models hold the target fixed: say when it was not.)
+    let moved = if s.target_moved_m >= 0.005 || s.target_turned_rad.abs() >= 0.02 {
+        format!(
+            ", target pushed {:.1} cm and turned {:.2} rad",
+            100.0 * s.target_moved_m,
+            s.target_turned_rad
+        )
+    } else {
+        String::new()
+    };
     format!(
-        "{} seed {}: final error {:.2} cm ({}), {} filter updates, {} re-plans, {} pushes, {:?}, {:.1} s (filter {:.1}, plan {:.1}, physics {:.1})",
+        "{} seed {}: final error {:.2} cm ({}), {} filter updates, {} re-plans, {} pushes{moved}, {:?}, {:.1} s (filter {:.1}, plan {:.1}, physics {:.1})",
         s.contingency,
         s.seed,
         100.0 * s.final_error_m,

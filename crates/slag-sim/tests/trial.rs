@@ -34,6 +34,13 @@ fn a_trial_is_a_pure_function_of_config_and_seed() {
             .all(|u| u.map_error_m.is_finite() && u.scan.len() == 60)
     );
     assert!(a.summary.final_error_m.is_finite());
+    // How far the target moved: the scene's pose against the truth after
+    // the last update, as the trace recorded it.
+    let last = a.trace.last().unwrap().true_target.unwrap();
+    let moved = (last.corner - a.scene.target.corner).norm();
+    let turned = last.angle_rad - a.scene.target.angle_rad;
+    assert!((a.summary.target_moved_m - moved).abs() < 1e-12);
+    assert!((a.summary.target_turned_rad - turned).abs() < 1e-12);
 }
 
 /// Keeps what a trial streams, and passes it on to a live log.

@@ -230,6 +230,9 @@ pub fn run_trial_observed(
     let truth = world.physics().truth();
     let tip: Point2<f64> = truth.paddle_tip;
     let final_error_m = (tip - truth.target.corner).norm();
+    let target_moved_m = (truth.target.corner - scene.target.corner).norm();
+    let turned = truth.target.angle_rad - scene.target.angle_rad;
+    let target_turned_rad = turned.sin().atan2(turned.cos());
     let sink_s = recorder.sink_time().as_secs_f64();
     let (trace, plans) = (recorder.trace, recorder.plans);
     let total_s = started.elapsed().as_secs_f64();
@@ -248,6 +251,8 @@ pub fn run_trial_observed(
             filter_updates: summary.updates + 1,
             replans,
             pushes,
+            target_moved_m,
+            target_turned_rad,
             termination: summary.termination,
             goal_probability: summary.goal_probability,
             wall: WallTime {

@@ -105,6 +105,15 @@ pub struct TrialSummary {
     pub replans: usize,
     /// Episodes of contact between the paddle and the occluder.
     pub pushes: usize,
+    /// How far the target's front-left corner moved during the trial (m;
+    /// truth, for metrics: the robot's models hold the target fixed, so a
+    /// trial that moved it localises against a frame that is gone).
+    #[serde(default)]
+    pub target_moved_m: f64,
+    /// How far the target turned during the trial (rad, in `(−π, π]`;
+    /// truth, for metrics).
+    #[serde(default)]
+    pub target_turned_rad: f64,
     /// The controller's stop reason.
     pub termination: Termination,
     /// `Θ` at the end.
