@@ -413,7 +413,8 @@ pub struct FilterConfig {
     /// (every configuration the scan does not see stays possible there), so
     /// the belief over `s` leaves the corners a pressed pair allows for
     /// those that put the seam out of view. Default `0.0` (the paper:
-    /// uniform). Measured on hard seeds 0–71 against the defaults' 52 / 72:
+    /// uniform). Measured with the SQP at 60 iterations (the defaults
+    /// then), on hard seeds 0–71 against the defaults' 52 / 72:
     /// `0.5` gives 42 / 72; with `beam.flush_probability = 0.9` 45 / 72;
     /// with that and `beam.occluder_faces_at_centre` 49 / 72, and on seeds
     /// 72–143 48 / 72 against the defaults' 45 / 72 (97 / 144 each; 13

@@ -254,7 +254,7 @@ const DOCS: &[(&str, &str)] = &[
     ),
     (
         "scenario.filter.pressed_prior",
-        "The prior probability, in `[0, 1)`, that the occluder is pressed against the target (`dx = dy = dθ = 0`: its front-right corner on the target's front-left one, aligned), spread evenly over `s` on top of a uniform belief (`robot::initial_belief`): the prior of a robot that expects either contingency. Under the uniform prior a scan of one flat face is best explained by an occluder out of view (every configuration the scan does not see stays possible there), so the belief over `s` leaves the corners a pressed pair allows for those that put the seam out of view. Default `0.0` (the paper: uniform). Measured on hard seeds 0–71 against the defaults' 52 / 72: `0.5` gives 42 / 72; with `beam.flush_probability = 0.9` 45 / 72; with that and `beam.occluder_faces_at_centre` 49 / 72, and on seeds 72–143 48 / 72 against the defaults' 45 / 72 (97 / 144 each; 13 failures of 10 cm or more against 15).",
+        "The prior probability, in `[0, 1)`, that the occluder is pressed against the target (`dx = dy = dθ = 0`: its front-right corner on the target's front-left one, aligned), spread evenly over `s` on top of a uniform belief (`robot::initial_belief`): the prior of a robot that expects either contingency. Under the uniform prior a scan of one flat face is best explained by an occluder out of view (every configuration the scan does not see stays possible there), so the belief over `s` leaves the corners a pressed pair allows for those that put the seam out of view. Default `0.0` (the paper: uniform). Measured with the SQP at 60 iterations (the defaults then), on hard seeds 0–71 against the defaults' 52 / 72: `0.5` gives 42 / 72; with `beam.flush_probability = 0.9` 45 / 72; with that and `beam.occluder_faces_at_centre` 49 / 72, and on seeds 72–143 48 / 72 against the defaults' 45 / 72 (97 / 144 each; 13 failures of 10 cm or more against 15).",
     ),
     (
         "scenario.filter.process_noise.s_m",
@@ -380,7 +380,7 @@ const DOCS: &[(&str, &str)] = &[
     ),
     (
         "planner.controller.planner.sqp.max_iterations",
-        "Maximum number of SQP iterations (one QP step and its trial point each, accepted or not). Box planner default: `60` (choice, measured with the optimality tolerance).",
+        "Maximum number of SQP iterations (one QP step and its trial point each, accepted or not). Box planner default: `30` (choice, measured: on seeds 0–143 of each contingency the same outcomes as `60` with `qp_tolerance = 1e-10`, at 0.73 of the planning time).",
     ),
     (
         "planner.controller.planner.sqp.constraint_tolerance",
@@ -436,7 +436,7 @@ const DOCS: &[(&str, &str)] = &[
     ),
     (
         "planner.controller.planner.sqp.qp_tolerance",
-        "Feasibility and duality-gap tolerance given to Clarabel for each QP (its own default is `1e-8`; tighter, so that the linearised constraints are met well below `constraint_tolerance`). A QP that fails at this tolerance is retried once at `1e-8`; solves Clarabel finishes only to reduced accuracy are counted in `SqpSolution::qp_reduced_accuracy`. Default `1e-10`.",
+        "Feasibility and duality-gap tolerance given to Clarabel for each QP (its own default is `1e-8`; tighter, so that the linearised constraints are met well below `constraint_tolerance`). A QP that fails at this tolerance is retried once at `1e-8`; solves Clarabel finishes only to reduced accuracy are counted in `SqpSolution::qp_reduced_accuracy`. Default `1e-10`; box planner default: `1e-8` (choice, measured with `max_iterations`).",
     ),
     (
         "planner.controller.planner.sqp.qp_max_iterations",

@@ -59,9 +59,16 @@ impl Default for BoxPlannerConfig {
                     // A plan need not be optimal to 1e-8: measured on the
                     // 12 + 12 experiment, these bring a trial from ≈ 5 s to
                     // ≈ 2 s with better outcomes (fewer wasted re-plans).
+                    // And 30 iterations with Clarabel's own QP tolerance
+                    // (1e-8) instead of 60 and 1e-10: measured on seeds
+                    // 0-143 of each contingency, the same outcomes (easy
+                    // 143 / 144 against 142, hard 96 / 144 against 97,
+                    // failures of 10 cm or more 12 against 15) with the
+                    // 12 + 12 experiment's planning CPU at 0.73 of before.
                     sqp: SqpSettings {
                         optimality_tolerance: 1e-4,
-                        max_iterations: 60,
+                        max_iterations: 30,
+                        qp_tolerance: 1e-8,
                         ..SqpSettings::default()
                     },
                     ..PlannerSettings::default()
