@@ -233,3 +233,21 @@ fn pressed_prior_is_validated() {
     }
     assert!(TrialConfig::from_toml_str("[scenario.filter]\npressed_prior = 0.5\n").is_ok());
 }
+
+#[test]
+fn occluder_faces_at_centre_needs_the_shared_offset() {
+    use slag_sim::trial::TrialConfig;
+    for extra in ["occluder_offset = \"per_ray\"", "bin_width_spread = false"] {
+        let text = format!("[scenario.filter.beam]\noccluder_faces_at_centre = true\n{extra}\n");
+        let err = TrialConfig::from_toml_str(&text).err();
+        assert_eq!(
+            err.as_ref().and_then(SimError::field),
+            Some("filter.beam.occluder_faces_at_centre"),
+            "{extra}"
+        );
+    }
+    assert!(
+        TrialConfig::from_toml_str("[scenario.filter.beam]\noccluder_faces_at_centre = true\n")
+            .is_ok()
+    );
+}

@@ -229,7 +229,8 @@ pub struct BeamConfig {
     /// is not one width shared by the scan).
     pub occluder_far_side: bool,
     /// With the occluder's offset marginalised (`occluder_offset` other
-    /// than `"per_ray"`, and `bin_width_spread`), whether the occluder's
+    /// than `"per_ray"`, and `bin_width_spread`; `true` is an error
+    /// without them), whether the occluder's
     /// faces are otherwise taken at the cell centre: the coverage of both
     /// its faces and the range of its side face, which `false` spreads per
     /// ray over the cell's `dy` and `dθ` bins. Spread per ray, an occluder
@@ -504,11 +505,21 @@ impl FilterConfig {
                 format!("must lie in [0, 1), got {flush}"),
             ));
         }
-        if flush > 0.0 && (!beam.bin_width_spread || beam.occluder_offset == OccluderOffset::PerRay)
-        {
+        let shared_offset = beam.bin_width_spread && beam.occluder_offset != OccluderOffset::PerRay;
+        let needs_shared_offset =
+            "needs bin_width_spread = true and occluder_offset = \"per_scan\" or \"across_scans\"";
+        if flush > 0.0 && !shared_offset {
             return Err(SimError::invalid_config(
                 "filter.beam.flush_probability",
-                "needs bin_width_spread = true and occluder_offset = \"per_scan\" or \"across_scans\"",
+                needs_shared_offset,
+            ));
+        }
+        // (Without the shared offset the faces are spread per ray whatever
+        // it says: a setting that would do nothing is an error.)
+        if beam.occluder_faces_at_centre && !shared_offset {
+            return Err(SimError::invalid_config(
+                "filter.beam.occluder_faces_at_centre",
+                needs_shared_offset,
             ));
         }
 

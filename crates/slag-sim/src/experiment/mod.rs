@@ -173,8 +173,15 @@ pub fn run_experiment(
 /// `write_json_atomic` writes, so equal configurations compare equal
 /// whatever the float parser.
 fn check_same_config(path: &Path, config: &TrialConfig) -> Result<(), SimError> {
-    let Ok(old) = std::fs::read_to_string(path) else {
-        return Ok(());
+    let old = match std::fs::read_to_string(path) {
+        Ok(text) => text,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(()),
+        Err(e) => {
+            return Err(SimError::Io {
+                path: path.display().to_string(),
+                reason: e.to_string(),
+            });
+        }
     };
     let io = |e: serde_json::Error| SimError::Io {
         path: path.display().to_string(),
