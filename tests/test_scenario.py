@@ -58,6 +58,8 @@ def test_load_from_file(short_config_file):
         ({"planner": {"controller": {"goal_probability": 2.0}}}, "goal_probability"),
         ({"planner": {"action_repeat": "five"}}, "action_repeat"),
         ({"planner": {"action_repeat": None}}, "planner.action_repeat"),
+        ({"scenario": {"laser": {"fov_rad": 3.5}}}, "scenario.laser.fov_rad"),
+        ({"scenario": {"geometry": {"box_width_m": {"min": -0.1}}}}, "scenario.geometry.box_width_m"),
     ],
 )
 def test_bad_config_values_raise_config_error_naming_the_field(patch, field):

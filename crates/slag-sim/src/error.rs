@@ -101,6 +101,20 @@ impl SimError {
         }
     }
 
+    /// This error with an [`SimError::InvalidConfig`]'s field placed under
+    /// the table `prefix` (`laser.fov_rad` → `scenario.laser.fov_rad`), so
+    /// that it names the key as the enclosing file spells it; other
+    /// variants are returned unchanged.
+    pub fn within(self, prefix: &str) -> Self {
+        match self {
+            SimError::InvalidConfig { field, reason } => SimError::InvalidConfig {
+                field: format!("{prefix}.{field}"),
+                reason,
+            },
+            other => other,
+        }
+    }
+
     /// The dotted field an [`SimError::InvalidConfig`] names, `None` for the
     /// other variants.
     pub fn field(&self) -> Option<&str> {

@@ -23,6 +23,13 @@ fn a_trial_is_a_pure_function_of_config_and_seed() {
     let config = TrialConfig::default();
     let a = run_trial(&config, Contingency::Easy, 1).unwrap();
     let b = run_trial(&config, Contingency::Easy, 1).unwrap();
+    // Read back from JSON (as a resumed experiment reads its finished
+    // trials), the result is bit for bit the one written: tens of
+    // thousands of floats, which serde_json's default parser does not all
+    // round correctly.
+    let text = serde_json::to_string(&a).unwrap();
+    let back: slag_sim::trial::TrialResult = serde_json::from_str(&text).unwrap();
+    assert!(back == a, "a trial result changed through JSON");
     assert_eq!(a.trace, b.trace);
     assert_eq!(a.plans, b.plans);
     assert_eq!(without_wall(a.summary.clone()), without_wall(b.summary));
@@ -238,6 +245,12 @@ fn bad_trial_configuration_names_the_field() {
     let err = TrialConfig::from_toml_str("[planner.controller]\ngoal_radius = -1.0\n").unwrap_err();
     assert!(
         matches!(&err, SimError::InvalidConfig { field, .. } if field == "planner.controller.goal_radius"),
+        "{err}"
+    );
+    // A scenario field is named by its path in the file, under `scenario`.
+    let err = TrialConfig::from_toml_str("[scenario.laser]\nfov_rad = 3.5\n").unwrap_err();
+    assert!(
+        matches!(&err, SimError::InvalidConfig { field, .. } if field == "scenario.laser.fov_rad"),
         "{err}"
     );
     let err = TrialConfig::from_toml_str("[planner]\nactoin_repeat = 3\n").unwrap_err();

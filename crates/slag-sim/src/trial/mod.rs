@@ -87,9 +87,10 @@ impl TrialConfig {
         })
     }
 
-    /// Checks every field, naming the first bad one.
+    /// Checks every field, naming the first bad one by its path in the
+    /// TOML text (`scenario.laser.fov_rad`, `planner.action_repeat`).
     pub fn validate(&self) -> Result<(), SimError> {
-        self.scenario.validate()?;
+        self.scenario.validate().map_err(|e| e.within("scenario"))?;
         self.planner.validate()
     }
 }
