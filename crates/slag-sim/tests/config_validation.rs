@@ -203,7 +203,7 @@ fn flush_probability_is_validated() {
         let text = format!("[scenario.filter.beam]\nflush_probability = {bad}\n");
         assert_eq!(
             field(&text).as_deref(),
-            Some("filter.beam.flush_probability"),
+            Some("scenario.filter.beam.flush_probability"),
             "{bad}"
         );
     }
@@ -212,7 +212,7 @@ fn flush_probability_is_validated() {
         "[scenario.filter.beam]\nflush_probability = 0.3\noccluder_offset = \"per_ray\"\n";
     assert_eq!(
         field(per_ray).as_deref(),
-        Some("filter.beam.flush_probability")
+        Some("scenario.filter.beam.flush_probability")
     );
     assert!(
         TrialConfig::from_toml_str("[scenario.filter.beam]\nflush_probability = 0.3\n").is_ok()
@@ -227,7 +227,7 @@ fn pressed_prior_is_validated() {
         let err = TrialConfig::from_toml_str(&text).err();
         assert_eq!(
             err.as_ref().and_then(SimError::field),
-            Some("filter.pressed_prior"),
+            Some("scenario.filter.pressed_prior"),
             "{bad}"
         );
     }
@@ -242,7 +242,7 @@ fn occluder_faces_at_centre_needs_the_shared_offset() {
         let err = TrialConfig::from_toml_str(&text).err();
         assert_eq!(
             err.as_ref().and_then(SimError::field),
-            Some("filter.beam.occluder_faces_at_centre"),
+            Some("scenario.filter.beam.occluder_faces_at_centre"),
             "{extra}"
         );
     }
