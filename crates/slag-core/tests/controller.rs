@@ -457,3 +457,81 @@ fn a_diverged_plan_keeps_the_rest_of_its_actions_measurements() {
     }
     assert!(diverged > 0, "no plan diverged: the test checks nothing");
 }
+
+/// Stops the run once it has seen `after` updates.
+struct StopAfter {
+    after: usize,
+    updates: usize,
+    ends: Vec<PlanEnd>,
+}
+
+impl Observer<HistogramBelief> for StopAfter {
+    fn on_update(&mut self, _event: &UpdateEvent<'_, HistogramBelief>) {
+        self.updates += 1;
+    }
+    fn on_plan_end(&mut self, _index: usize, end: PlanEnd, _steps: usize) {
+        self.ends.push(end);
+    }
+    fn stop_requested(&mut self) -> bool {
+        self.updates >= self.after
+    }
+}
+
+/// An observer's stop ends the run after the update it was asked on (and
+/// the rest of that action's); a second run continues from the summary's
+/// belief.
+#[test]
+fn an_observer_can_stop_the_run_and_a_second_run_continues() {
+    use rand::SeedableRng;
+    use slag_core::planner::Termination;
+    let filter = step_edge::histogram_filter().unwrap();
+    let controller =
+        Controller::new(&StepEdge, &StepEdge, &StepEdge, &filter, trial_settings()).unwrap();
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+    let edge = StepEdge::sample_edge(&mut rng);
+    let mut world = step_edge::StepEdgeWorld::new(step_edge::START, edge, rng.clone()).unwrap();
+    let mut stop = StopAfter {
+        after: 3,
+        updates: 0,
+        ends: Vec::new(),
+    };
+    let first = controller
+        .run(
+            step_edge::histogram_prior().unwrap(),
+            &mut world,
+            &mut stop,
+            &mut rng,
+        )
+        .unwrap();
+    assert_eq!(first.termination, Termination::Stopped);
+    assert_eq!(first.updates, 3);
+    assert_eq!(stop.ends.last(), Some(&PlanEnd::Stopped));
+    assert_eq!(first.plan_ends.last(), Some(&PlanEnd::Stopped));
+    let second = controller
+        .run(first.belief, &mut world, &mut NoObserver, &mut rng)
+        .unwrap();
+    assert_ne!(second.termination, Termination::Stopped);
+    assert!(second.updates > 0);
+
+    // Asked in the middle of an action's three measurements, the stop
+    // still filters the rest of them: none the world moved through is lost.
+    let at = std::rc::Rc::new(std::cell::Cell::new(step_edge::START));
+    let inner = step_edge::StepEdgeWorld::new(step_edge::START, edge, rng.clone()).unwrap();
+    let mut world = SubStepWorld { inner, at };
+    let mut stop = StopAfter {
+        after: 4,
+        updates: 0,
+        ends: Vec::new(),
+    };
+    let run = controller
+        .run(
+            step_edge::histogram_prior().unwrap(),
+            &mut world,
+            &mut stop,
+            &mut rng,
+        )
+        .unwrap();
+    assert_eq!(run.termination, Termination::Stopped);
+    assert_eq!(run.updates, 6);
+    assert_eq!(stop.updates, 6);
+}

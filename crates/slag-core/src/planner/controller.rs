@@ -21,6 +21,8 @@ pub enum Termination {
     UpdateLimit,
     /// The plan limit was reached first.
     PlanLimit,
+    /// The observer asked to stop ([`Observer::stop_requested`]).
+    Stopped,
 }
 
 /// What a controller run did.
@@ -200,6 +202,11 @@ where
                         belief: &belief,
                         goal_probability: theta,
                     });
+                    // A stop, like a divergence, ends the plan after the
+                    // action's remaining measurements.
+                    if end != PlanEnd::Stopped && observer.stop_requested() {
+                        end = PlanEnd::Stopped;
+                    }
                     if updates >= s.max_updates {
                         end = PlanEnd::UpdateLimit;
                         break 'plan;
@@ -209,7 +216,7 @@ where
                     // them, and the next plan must start from where it is.
                     let informed =
                         confusion.get(t + 1).copied().unwrap_or(1.0) < 1.0 - s.min_information;
-                    if end != PlanEnd::Diverged
+                    if end == PlanEnd::Completed
                         && informed
                         && self.diverged(
                             &belief,
@@ -221,13 +228,16 @@ where
                         end = PlanEnd::Diverged;
                     }
                 }
-                if end == PlanEnd::Diverged {
+                if end != PlanEnd::Completed {
                     break 'plan;
                 }
             }
             observer.on_plan_end(index, end, executed);
             since_full = since_full.map(|done| done + executed);
             plan_ends.push(end);
+            if end == PlanEnd::Stopped {
+                break Termination::Stopped;
+            }
             // Warm-start the next goal-directed solve with what is left of
             // this plan, padded with zero motion.
             let mut rest: Vec<DVector<f64>> = actions.iter().skip(executed).cloned().collect();

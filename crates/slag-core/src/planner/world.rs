@@ -60,6 +60,8 @@ pub enum PlanEnd {
     Diverged,
     /// The filter-update limit was reached.
     UpdateLimit,
+    /// The observer asked the run to stop ([`Observer::stop_requested`]).
+    Stopped,
 }
 
 /// One filter update, as reported to an [`Observer`].
@@ -93,6 +95,17 @@ pub trait Observer<B> {
 
     /// The execution of plan `index` ended, after `steps` of its actions.
     fn on_plan_end(&mut self, _index: usize, _end: PlanEnd, _steps: usize) {}
+
+    /// Asked after every update (after [`Observer::on_update`]): `true`
+    /// ends the run once the action's remaining measurements are filtered
+    /// (the world has moved through them), with [`PlanEnd::Stopped`] and
+    /// [`Termination::Stopped`](super::Termination::Stopped); the caller
+    /// may then change its models and run again from the summary's belief
+    /// (e.g. re-localise when the world no longer fits them). Default:
+    /// never.
+    fn stop_requested(&mut self) -> bool {
+        false
+    }
 }
 
 /// An observer that does nothing.
