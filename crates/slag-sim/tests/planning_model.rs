@@ -217,3 +217,33 @@ fn observation_derivatives_match_finite_differences() {
         }
     }
 }
+
+/// The goal's allocation-free squared norm is the residual's, bit for bit
+/// (`Θ` uses it; the trace must not depend on which is called).
+#[test]
+fn the_goal_norm_is_the_residuals() {
+    let m = model(
+        FrontLine {
+            origin: Point2::new(0.01, 0.35),
+            angle_rad: 0.2,
+        },
+        0.005,
+    );
+    for k in 0..50 {
+        let t = k as f64;
+        let x = dvector![
+            0.1 * (0.3 * t).sin(),
+            0.3 + 0.05 * (0.7 * t).cos(),
+            0.1 * (1.1 * t).sin(),
+            0.02,
+            -0.01,
+            0.1
+        ];
+        let direct = m.residual(&x).unwrap().norm_squared();
+        assert_eq!(
+            m.residual_norm_squared(&x).unwrap().to_bits(),
+            direct.to_bits()
+        );
+    }
+    assert!(m.residual_norm_squared(&dvector![0.0, 0.0]).is_err());
+}

@@ -2,7 +2,7 @@
 
 use nalgebra::{DMatrix, DVector};
 
-use crate::error::Result;
+use crate::error::{Error, Result};
 use crate::model::finite_difference_jacobian;
 
 /// The task goal as a residual `g(x) ∈ R^d` over the whole state, zero at
@@ -36,6 +36,19 @@ pub trait Goal {
 
     /// `g(x)`: zero at the goal.
     fn residual(&self, x: &DVector<f64>) -> Result<DVector<f64>>;
+
+    /// `‖g(x)‖²`, which `Θ` evaluates once per histogram cell or particle.
+    /// Default: from [`Goal::residual`], an error if it is not finite;
+    /// implement it without the residual's allocation where `Θ`'s cost
+    /// matters (a fine grid), giving the same value.
+    fn residual_norm_squared(&self, x: &DVector<f64>) -> Result<f64> {
+        let g = self.residual(x)?;
+        if g.iter().all(|v| v.is_finite()) {
+            Ok(g.norm_squared())
+        } else {
+            Err(Error::non_finite("goal residual g(x)"))
+        }
+    }
 
     /// `∂g/∂x` (`d × n`). Default: central finite differences.
     fn jacobian(&self, x: &DVector<f64>) -> Result<DMatrix<f64>> {

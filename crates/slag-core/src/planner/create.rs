@@ -93,8 +93,8 @@ pub fn goal_probability<B: Belief, G: Goal + ?Sized>(
             return false;
         }
         x.as_mut_slice()[layout.known..].copy_from_slice(w);
-        match goal.residual(&x) {
-            Ok(g) if g.iter().all(|v| v.is_finite()) => g.norm_squared() <= r2,
+        match goal.residual_norm_squared(&x) {
+            Ok(n2) if n2.is_finite() => n2 <= r2,
             Ok(_) => {
                 failure = Some(Error::non_finite("goal residual g(x)"));
                 false

@@ -282,6 +282,15 @@ impl Goal for PlanningModel {
         Ok(dvector![x[0] - corner.x, x[1] - corner.y])
     }
 
+    /// [`Goal::residual`]'s squared norm, without allocating it (`Θ` asks
+    /// for it once per cell after every filter update).
+    fn residual_norm_squared(&self, x: &DVector<f64>) -> Result<f64> {
+        check_len("box state", 6, x.len())?;
+        let corner = self.geometry.target_corner(&[x[2], x[3], x[4], x[5]]);
+        let (gx, gy) = (x[0] - corner.x, x[1] - corner.y);
+        Ok(gx * gx + gy * gy)
+    }
+
     fn jacobian(&self, _x: &DVector<f64>) -> Result<DMatrix<f64>> {
         let along = self.geometry.line.along();
         let mut j = DMatrix::zeros(2, 6);
