@@ -204,6 +204,22 @@ def test_scene_and_line_are_dicts(short_trial):
     assert line["angle_rad"] == raw["line"]["angle_rad"]
 
 
+def test_relocalisations_are_listed_with_their_lines(short_trial):
+    assert short_trial.relocalisations == []
+    # Hard seed 92 pushes its target; re-localising (the default), it
+    # refits the face.
+    r = slag.run_trial(None, 92, contingency="hard")
+    assert r.relocalisations, "no re-localisation"
+    raw = json.loads(r.to_json())["relocalisations"]
+    assert len(raw) == len(r.relocalisations)
+    for ours, theirs in zip(r.relocalisations, raw):
+        assert 1 <= ours["after_update"] < r.summary["filter_updates"]
+        assert ours["after_update"] == theirs["after_update"]
+        np.testing.assert_array_equal(ours["line"]["origin"], theirs["line"]["origin"])
+        assert ours["line"]["angle_rad"] == theirs["line"]["angle_rad"]
+    assert r.summary["success"]
+
+
 def test_first_update_truth_is_the_scene(short_trial):
     r = short_trial
     scene = r.scene

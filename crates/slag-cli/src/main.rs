@@ -121,6 +121,10 @@ fn summary_line(s: &TrialSummary) -> String {
     } else {
         String::new()
     };
+    let moved = match s.relocalisations {
+        0 => moved,
+        n => format!("{moved}, re-localised {n}×"),
+    };
     format!(
         "{} seed {}: final error {:.2} cm ({}), {} filter updates, {} re-plans, {} pushes{moved}, {:?}, {:.1} s (filter {:.1}, plan {:.1}, physics {:.1})",
         s.contingency,
@@ -184,7 +188,14 @@ fn run(cli: Cli) -> Result<()> {
                 Some(sink) => run_trial_observed(&config, contingency, seed, sink)?,
                 None => run_trial_observed(&config, contingency, seed, &mut NoSink)?,
             };
+            let mut relocalisations = result.relocalisations.iter().peekable();
             for p in &result.plans {
+                while let Some(r) = relocalisations.next_if(|r| r.after_update <= p.after_update) {
+                    println!(
+                        "re-localised after update {:3}: the target left its line; its face refitted at ({:+.3}, {:+.3}) m, {:+.3} rad",
+                        r.after_update, r.line.origin.x, r.line.origin.y, r.line.angle_rad
+                    );
+                }
                 let h = &p.samples[0];
                 println!(
                     "plan {:2} after update {:3}: hypothesis s={:+.3} dx={:+.3} dy={:+.3} dθ={:+.3}, J = {:.3}, SQP {:?} in {} iterations, ended {:?} after {} steps",

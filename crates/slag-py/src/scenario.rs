@@ -6,7 +6,7 @@ use std::sync::Mutex;
 
 use numpy::PyArray1;
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyType};
+use pyo3::types::{PyDict, PyList, PyType};
 use slag_sim::Contingency;
 use slag_sim::experiment::{
     ExperimentPlan, Progress, run_experiment as sim_run_experiment, summarise,
@@ -452,18 +452,26 @@ impl TrialResult {
     /// The target's front-face line fitted on the first scan, as a dict:
     /// `origin` `(2,)` array (world frame, m) and `angle_rad`. The belief's
     /// `s` places the target's front-left corner at
-    /// `origin + s * (cos(angle_rad), sin(angle_rad))`.
+    /// `origin + s * (cos(angle_rad), sin(angle_rad))`, until a
+    /// re-localisation (see `relocalisations`).
     #[getter]
     fn line<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        let line = &self.inner.line;
-        let d = to_python(py, line)?;
-        point_item(
-            py,
-            d.cast::<PyDict>()?,
-            "origin",
-            [line.origin.x, line.origin.y],
-        )?;
-        Ok(d)
+        line_dict(py, &self.inner.line)
+    }
+
+    /// The re-localisations (`planner.relocalise`), in order, as dicts:
+    /// `after_update` (records after that 1-based update are on the new
+    /// line) and `line` (as `line`). Empty unless the option is on.
+    #[getter]
+    fn relocalisations<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
+        let out = PyList::empty(py);
+        for r in &self.inner.relocalisations {
+            let d = PyDict::new(py);
+            d.set_item("after_update", r.after_update)?;
+            d.set_item("line", line_dict(py, &r.line)?)?;
+            out.append(d)?;
+        }
+        Ok(out)
     }
 
     /// The laser scan's ranges per update (m), `(N, rays)`.
@@ -640,4 +648,19 @@ pub fn run_experiment<'py>(
 #[pyfunction]
 pub fn default_config_toml() -> PyResultOf<String> {
     Ok(TrialConfig::default().to_toml_string()?)
+}
+
+/// A front line as a dict: `origin` `(2,)` array and `angle_rad`.
+fn line_dict<'py>(
+    py: Python<'py>,
+    line: &slag_sim::robot::FrontLine,
+) -> PyResult<Bound<'py, PyAny>> {
+    let d = to_python(py, line)?;
+    point_item(
+        py,
+        d.cast::<PyDict>()?,
+        "origin",
+        [line.origin.x, line.origin.y],
+    )?;
+    Ok(d)
 }

@@ -57,6 +57,8 @@ struct Streamed<'a> {
     plans: Vec<PlanRecord>,
     /// Updates streamed before each plan.
     plan_after: Vec<usize>,
+    /// Updates streamed before each re-localisation, and its line.
+    relocalised: Vec<(usize, FrontLine)>,
     log: LiveLog<'a>,
 }
 
@@ -75,6 +77,10 @@ impl TrialSink for Streamed<'_> {
         self.plan_after.push(self.updates.len());
         self.log.on_plan(record);
     }
+    fn on_relocalise(&mut self, line: &FrontLine) {
+        self.relocalised.push((self.updates.len(), *line));
+        self.log.on_relocalise(line);
+    }
 }
 
 #[test]
@@ -89,6 +95,7 @@ fn a_streamed_trial_is_its_result_and_its_live_log_the_logged_result() {
         updates: Vec::new(),
         plans: Vec::new(),
         plan_after: Vec::new(),
+        relocalised: Vec::new(),
         log: LiveLog::create(&path, &config).unwrap(),
     };
     let result = run_trial_observed(&config, Contingency::Hard, 0, &mut sink).unwrap();
@@ -133,6 +140,94 @@ fn a_streamed_trial_is_its_result_and_its_live_log_the_logged_result() {
         "live and post-hoc logs differ"
     );
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Hard seed 92 pushes the target (its belief was sure of a corner right
+/// of the true one; without re-localisation the trial ends 18.7 cm off,
+/// the target pushed 18.3 cm). Re-localising (the default), the trial
+/// stops, refits the face and still reaches the true corner; the records
+/// stay numbered as one trial, each placed on the line it was made on, and
+/// the live log equals the post-hoc log of the result.
+#[test]
+fn a_trial_that_pushed_its_target_relocalises_and_still_reaches_the_corner() {
+    let config = TrialConfig::default();
+    let dir = std::env::temp_dir().join(format!("slag-reloc-test-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("live.mcap");
+    let mut sink = Streamed {
+        starts: Vec::new(),
+        updates: Vec::new(),
+        plans: Vec::new(),
+        plan_after: Vec::new(),
+        relocalised: Vec::new(),
+        log: LiveLog::create(&path, &config).unwrap(),
+    };
+    let result = run_trial_observed(&config, Contingency::Hard, 92, &mut sink).unwrap();
+    let s = &result.summary;
+    assert!(s.target_moved_m > 0.02, "the target was not pushed: {s:?}");
+    assert!(!result.relocalisations.is_empty(), "no re-localisation");
+    assert!(s.success, "final error {} m", s.final_error_m);
+
+    // One trial's numbering across the controller runs.
+    assert_eq!(result.trace.len(), s.filter_updates);
+    assert!(
+        result
+            .trace
+            .iter()
+            .enumerate()
+            .all(|(i, u)| u.update == i + 1)
+    );
+    assert!(result.plans.iter().enumerate().all(|(i, p)| p.index == i));
+    // The plan running at each re-localisation was stopped there.
+    for r in &result.relocalisations {
+        let stopped = result
+            .plans
+            .iter()
+            .rfind(|p| p.after_update < r.after_update)
+            .unwrap();
+        assert_eq!(stopped.end, Some(slag_core::planner::PlanEnd::Stopped));
+        assert_eq!(
+            stopped.after_update + 5 * stopped.steps_executed,
+            r.after_update
+        );
+    }
+    // Each record's MAP error is its corner on the line it was made on.
+    for u in &result.trace[1..] {
+        let corner = result.line_of_update(u.update).point_at(u.map[0]);
+        let truth = u.true_target.unwrap().corner;
+        assert!(
+            ((corner - truth).norm() - u.map_error_m).abs() < 1e-12,
+            "{}",
+            u.update
+        );
+    }
+    let streamed: Vec<_> = result
+        .relocalisations
+        .iter()
+        .map(|r| (r.after_update, r.line))
+        .collect();
+    assert_eq!(sink.relocalised, streamed);
+
+    let Streamed { log, .. } = sink;
+    log.finish(&result.summary).unwrap();
+    let live = read_messages_lenient(&std::fs::read(&path).unwrap());
+    let mut after = std::io::Cursor::new(Vec::new());
+    write_trial_log(&mut after, "after", &config, &result).unwrap();
+    let after = read_messages_lenient(after.get_ref());
+    assert_eq!(live.error, None);
+    assert!(
+        live.messages == after.messages,
+        "live and post-hoc logs differ"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+
+    // The paper's robot, which never re-localises, ends far from the corner.
+    let off =
+        TrialConfig::from_toml_str("[planner.relocalise]\nmax_relocalisations = 0\n").unwrap();
+    let plain = run_trial(&off, Contingency::Hard, 92).unwrap();
+    assert!(plain.relocalisations.is_empty());
+    assert!(plain.summary.final_error_m > 0.05, "{:?}", plain.summary);
 }
 
 #[derive(Default)]

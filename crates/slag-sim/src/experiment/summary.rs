@@ -85,14 +85,14 @@ pub fn summarise(
         reason: e.to_string(),
     };
     let mut csv = String::from(
-        "contingency,seed,success,final_error_m,filter_updates,replans,pushes,termination,wall_s,filtering_s,planning_s,physics_s,target_moved_m,target_turned_rad\n",
+        "contingency,seed,success,final_error_m,filter_updates,replans,pushes,termination,wall_s,filtering_s,planning_s,physics_s,target_moved_m,target_turned_rad,relocalisations\n",
     );
     let mut md = String::from(
         "| contingency | seed | success | final error (cm) | filter updates | pushes | re-plans | time (s) |\n|---|---|---|---|---|---|---|---|\n",
     );
     for t in trials {
         csv.push_str(&format!(
-            "{},{},{},{:.5},{},{},{},{:?},{:.3},{:.3},{:.3},{:.3},{:.5},{:.5}\n",
+            "{},{},{},{:.5},{},{},{},{:?},{:.3},{:.3},{:.3},{:.3},{:.5},{:.5},{}\n",
             t.contingency,
             t.seed,
             t.success,
@@ -106,7 +106,8 @@ pub fn summarise(
             t.wall.planning_s,
             t.wall.physics_s,
             t.target_moved_m,
-            t.target_turned_rad
+            t.target_turned_rad,
+            t.relocalisations
         ));
         md.push_str(&format!(
             "| {} | {} | {} | {:.2} | {} | {} | {} | {:.1} |\n",

@@ -321,6 +321,30 @@ const DOCS: &[(&str, &str)] = &[
         "planner.target_guard_probability",
         "Guard the paddle's motion: a control step that would take the paddle past the target's fitted front line where the belief gives the target's face more than this probability under it is stopped at the line. `0 ≤ p < 1`; 0 never guards. Default `0.05` (choice, measured: most failures used to shove the target, which the tracking model holds on its line; with the paper's grid and per-ray corner spread the guard took hard failures of 10 cm or more from 10 to 6 of 36 but successes from 20 to 17; all the defaults give hard 52/72 on seeds 0–71, 5 failures of 10 cm or more).",
     ),
+    (
+        "planner.relocalise",
+        "Re-localisation when the target is seen off its fitted line: right of the belief's corner, where the target's face must be, rays read well beyond the line (and no face is left on it right of where they hit). The controller run then stops, the target's face is refitted where those rays hit (RANSAC refined from their line), and the filter starts again from its prior on the new line. Default: on, at most twice.",
+    ),
+    (
+        "planner.relocalise.max_relocalisations",
+        "Re-localisations allowed per trial; 0 never checks (the paper's robot). Default `2` (measured with the other defaults: hard seeds 0–287 171 / 288 against 167 / 288 with 0, failures of 10 cm or more 36 against 39, no trial lost; on seeds 144–287, which chose nothing, 72 against 71; easy seeds 0–143 and both contingencies' seeds 0–11 unchanged, as it never fired there).",
+    ),
+    (
+        "planner.relocalise.behind_m",
+        "How far beyond the line a reading counts as \"the face is not there\" (m). Default `0.03` (choice: 3 σ of the laser).",
+    ),
+    (
+        "planner.relocalise.fraction",
+        "The fraction, in `(0, 1]`, of the checked rays (those crossing the line 1 cm to 11 cm right of the believed corner) that must read beyond it. Default `0.6` (choice).",
+    ),
+    (
+        "planner.relocalise.min_rays",
+        "The fewest checked rays for a scan to count, `≥ 1`. Default `4` (choice).",
+    ),
+    (
+        "planner.relocalise.consecutive_scans",
+        "Scans in a row that must show the face gone, `≥ 1`. Default `3` (choice).",
+    ),
     ("planner.controller.planner", "Settings of plan creation."),
     (
         "planner.controller.goal_radius",

@@ -112,4 +112,11 @@ impl TrialSink for LiveLog<'_> {
     fn on_plan(&mut self, record: &PlanRecord) {
         self.write(|log| log.log_plan(record));
     }
+
+    fn on_relocalise(&mut self, line: &FrontLine) {
+        self.write(|log| {
+            log.relocalise(line);
+            Ok(())
+        });
+    }
 }

@@ -456,6 +456,12 @@ impl<'a, W: Write + Seek> TrialLog<'a, W> {
         fg::scene_update(t, entities)
     }
 
+    /// Places later records' boxes on the refitted `line` (a
+    /// re-localisation).
+    pub fn relocalise(&mut self, line: &FrontLine) {
+        self.view = self.view.on_line(line);
+    }
+
     /// Logs a plan (1 message), stamped at the update after which it was
     /// made (which must have been logged; time 0 otherwise).
     pub fn log_plan(&mut self, plan: &PlanRecord) -> Result<(), SimError> {
@@ -538,7 +544,11 @@ pub fn write_trial_log<W: Write + Seek>(
         .chain(std::iter::once(result.trace.len()))
         .collect();
     let mut plans = result.plans.iter().zip(ends).peekable();
+    let mut relocalisations = result.relocalisations.iter().peekable();
     for (i, update) in result.trace.iter().enumerate() {
+        while let Some(r) = relocalisations.next_if(|r| r.after_update < update.update) {
+            log.relocalise(&r.line);
+        }
         log.log_update(update)?;
         while let Some((plan, _)) = plans.next_if(|(_, end)| *end <= i + 1) {
             log.log_plan(plan)?;

@@ -41,8 +41,11 @@ pub fn trial_figure_svg(config: &TrialConfig, result: &TrialResult) -> String {
     let hypotheses: Vec<_> = result
         .plans
         .iter()
-        .filter_map(TrialView::plan_hypothesis)
-        .map(|h| view.rectangles(&view.boxes_at(&h)))
+        .filter_map(|p| TrialView::plan_hypothesis(p).map(|h| (p, h)))
+        .map(|(p, h)| {
+            let on = view.on_line(&result.line_of_plan(p));
+            on.rectangles(&on.boxes_at(&h))
+        })
         .collect();
     let path: Vec<Point2<f64>> = trace.iter().map(TrialView::tip).collect();
     let mut pushes = Vec::new();

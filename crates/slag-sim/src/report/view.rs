@@ -59,6 +59,15 @@ impl<'a> TrialView<'a> {
         }
     }
 
+    /// This view with the belief's coordinates placed by `line` instead
+    /// (after a re-localisation: [`TrialResult::line_of_plan`]).
+    pub fn on_line(&self, line: &FrontLine) -> Self {
+        Self {
+            geometry: BeliefGeometry { line: *line },
+            ..self.clone()
+        }
+    }
+
     /// The target's size.
     pub fn target_size(&self) -> BoxSize {
         self.scene.target_size

@@ -7,6 +7,8 @@ use slag_core::planner::{ControllerSettings, DivergenceTest, PlannerSettings, Re
 use crate::error::SimError;
 use crate::robot::PlanningModelConfig;
 
+use super::target_motion::RelocaliseConfig;
+
 /// How the robot plans in a box trial (`[planner]` in TOML).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -40,6 +42,9 @@ pub struct BoxPlannerConfig {
     /// the defaults give hard 52/72 on seeds 0–71, 5 failures of 10 cm or
     /// more).
     pub target_guard_probability: f64,
+    /// Re-localise when the target is seen to have moved off its fitted
+    /// line (see `trial::target_motion`). Default: on, at most twice.
+    pub relocalise: RelocaliseConfig,
 }
 
 impl Default for BoxPlannerConfig {
@@ -89,6 +94,7 @@ impl Default for BoxPlannerConfig {
             action_repeat: 5,
             seeds: true,
             target_guard_probability: 0.05,
+            relocalise: RelocaliseConfig::default(),
         }
     }
 }
@@ -139,6 +145,6 @@ impl BoxPlannerConfig {
                 format!("need 0 ≤ p < 1, got {p}"),
             ));
         }
-        Ok(())
+        self.relocalise.validate()
     }
 }

@@ -4,6 +4,10 @@
 //! the target's front face (RANSAC) and set up its 4-D histogram filter,
 //! then runs slag-core's re-planning controller with the smooth planning
 //! models until the belief is confident the paddle tip is on the corner.
+//! With `planner.relocalise`, a run whose scans show the target off its
+//! line (it was pushed: see `target_motion`) is stopped, the face refitted
+//! and the filter and planning models set up again on the new line, from
+//! the filter's prior; the trial's records continue as one.
 //! The result is a pure function of the configuration and the seed (the
 //! wall times aside). [`run_trial_observed`] also streams each record to a
 //! [`TrialSink`] as it is made (a live log).
@@ -14,11 +18,13 @@ mod record;
 mod result;
 mod sink;
 mod tap;
+mod target_motion;
 mod world;
 
 pub use config::BoxPlannerConfig;
-pub use result::{PlanRecord, TrialResult, TrialSummary, UpdateRecord, WallTime};
+pub use result::{PlanRecord, Relocalisation, TrialResult, TrialSummary, UpdateRecord, WallTime};
 pub use sink::{NoSink, TrialSink};
+pub use target_motion::RelocaliseConfig;
 pub use world::{BoxWorld, StepTruth};
 
 use std::cell::RefCell;
@@ -163,70 +169,105 @@ pub fn run_trial_observed(
     } else {
         scan
     };
-    let line = fit_front_line(&scan, &laser_origin, scenario)?;
-    let geometry = BeliefGeometry { line };
-    let tracking = BoxTracking::new(scenario, line)?;
+    let first_line = fit_front_line(&scan, &laser_origin, scenario)?;
+    let mut line = first_line;
     let grid = std::sync::Arc::new(scenario.filter.grid.to_grid()?);
-    let filter =
-        TimedFilter::new(HistogramFilter::new(tracking, grid.clone()).map_err(SimError::from)?);
-    let mut belief = initial_belief(scenario, grid)?;
-    let known = world.known_state();
-    filter
-        .inner()
-        .correct(&mut belief, known.as_slice(), &first)
-        .map_err(SimError::from)?;
-
-    let model = PlanningModel::new(
-        scenario,
-        geometry,
-        config.planner.action_repeat,
-        config.planner.model.clone(),
-    );
-    let seeds = BoxSeeds::new(&model);
-    let mut controller = Controller::new(
-        &model,
-        &model,
-        &model,
-        &filter,
-        config.planner.controller.clone(),
-    )
-    .map_err(SimError::from)?;
-    if config.planner.seeds {
-        controller = controller.with_seeds(&seeds);
-    }
     let steps = RefCell::new(Vec::new());
     let mut recorder = Recorder::new(
         config.planner.controller.goal_radius,
-        geometry,
+        BeliefGeometry { line },
         scene,
         &steps,
         sink,
     );
     let p_max = config.planner.target_guard_probability;
+    let shared_s = std::rc::Rc::new(RefCell::new(Vec::new()));
     if p_max > 0.0 {
-        let shared = std::rc::Rc::new(RefCell::new(Vec::new()));
-        recorder.share_s_marginal(shared.clone());
-        let axis = scenario.filter.grid.s_m;
-        world.set_guard(guard::TargetGuard::new(
-            &geometry.line,
-            scenario.geometry.paddle_width_m,
-            (axis.min, axis.bin_width()),
-            p_max,
-            scenario.control.dt_s,
-            shared,
-        ));
+        recorder.share_s_marginal(shared_s.clone());
     }
     recorder.start();
-    recorder.record_initial(&belief, &model, known.as_slice(), &first)?;
     let mut planner_rng = stream(2);
-    let summary = controller
-        .run(
-            belief,
-            &mut TappedWorld::new(&mut world, &steps),
-            &mut recorder,
-            &mut planner_rng,
-        )
-        .map_err(SimError::from)?;
+    let relocalise = &config.planner.relocalise;
+    let angles = world.physics().laser().angles().to_vec();
+    // The scan the next run's belief starts from.
+    let mut scan_now = first;
+    let (mut updates, mut plans_made, mut stops) = (0usize, 0usize, 0usize);
+    let mut filtering = std::time::Duration::ZERO;
+    let summary = loop {
+        let geometry = BeliefGeometry { line };
+        let tracking = BoxTracking::new(scenario, line)?;
+        let filter =
+            TimedFilter::new(HistogramFilter::new(tracking, grid.clone()).map_err(SimError::from)?);
+        let mut belief = initial_belief(scenario, grid.clone())?;
+        let known = world.known_state();
+        filter
+            .inner()
+            .correct(&mut belief, known.as_slice(), &scan_now)
+            .map_err(SimError::from)?;
+        let model = PlanningModel::new(
+            scenario,
+            geometry,
+            config.planner.action_repeat,
+            config.planner.model.clone(),
+        );
+        let seeds = BoxSeeds::new(&model);
+        let mut settings = config.planner.controller.clone();
+        settings.max_updates = settings.max_updates.saturating_sub(updates).max(1);
+        settings.max_plans = settings.max_plans.saturating_sub(plans_made).max(1);
+        let mut controller =
+            Controller::new(&model, &model, &model, &filter, settings).map_err(SimError::from)?;
+        if config.planner.seeds {
+            controller = controller.with_seeds(&seeds);
+        }
+        if p_max > 0.0 {
+            let axis = scenario.filter.grid.s_m;
+            world.set_guard(guard::TargetGuard::new(
+                &geometry.line,
+                scenario.geometry.paddle_width_m,
+                (axis.min, axis.bin_width()),
+                p_max,
+                scenario.control.dt_s,
+                shared_s.clone(),
+            ));
+        }
+        let motion = (stops < relocalise.max_relocalisations)
+            .then(|| target_motion::TargetMotion::new(line, &angles, scenario, relocalise.clone()));
+        recorder.begin_run(geometry, motion);
+        if updates == 0 {
+            recorder.record_initial(&belief, &model, known.as_slice(), &scan_now)?;
+        }
+        let run = controller
+            .run(
+                belief,
+                &mut TappedWorld::new(&mut world, &steps),
+                &mut recorder,
+                &mut planner_rng,
+            )
+            .map_err(SimError::from)?;
+        updates += run.updates;
+        plans_made += run.plans;
+        filtering += filter.elapsed();
+        if run.termination != slag_core::planner::Termination::Stopped {
+            break run;
+        }
+        // The target moved: start again on its refitted face.
+        stops += 1;
+        scan_now = recorder
+            .trace
+            .last()
+            .map(|r| r.scan.clone())
+            .unwrap_or_default();
+        if let Some(moved_to) = recorder.moved_to() {
+            line = moved_to;
+            recorder.relocalised(line);
+        }
+        if updates >= config.planner.controller.max_updates {
+            break slag_core::planner::RunSummary {
+                termination: slag_core::planner::Termination::UpdateLimit,
+                ..run
+            };
+        }
+    };
 
     let truth = world.physics().truth();
     let tip: Point2<f64> = truth.paddle_tip;
@@ -235,11 +276,12 @@ pub fn run_trial_observed(
     let turned = truth.target.angle_rad - scene.target.angle_rad;
     let target_turned_rad = turned.sin().atan2(turned.cos());
     let sink_s = recorder.sink_time().as_secs_f64();
-    let (trace, plans) = (recorder.trace, recorder.plans);
+    let (trace, plans, relocalisations) =
+        (recorder.trace, recorder.plans, recorder.relocalisations);
     let total_s = started.elapsed().as_secs_f64();
-    let filtering_s = filter.elapsed().as_secs_f64();
+    let filtering_s = filtering.as_secs_f64();
     let physics_s = world.physics_time.as_secs_f64();
-    let replans = summary.plans.saturating_sub(1);
+    let replans = plans_made.saturating_sub(1);
     let pushes = world.pushes();
     Ok(TrialResult {
         trace,
@@ -249,11 +291,12 @@ pub fn run_trial_observed(
             seed,
             final_error_m,
             success: final_error_m < 0.02,
-            filter_updates: summary.updates + 1,
+            filter_updates: updates + 1,
             replans,
             pushes,
             target_moved_m,
             target_turned_rad,
+            relocalisations: relocalisations.len(),
             termination: summary.termination,
             goal_probability: summary.goal_probability,
             wall: WallTime {
@@ -264,6 +307,7 @@ pub fn run_trial_observed(
             },
         },
         scene,
-        line: geometry.line,
+        line: first_line,
+        relocalisations,
     })
 }

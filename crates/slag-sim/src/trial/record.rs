@@ -1,5 +1,5 @@
-//! The observer that records a trial's trace (and streams it), and a filter
-//! wrapper that times the filter.
+//! The observer that records a trial's trace (and streams it, and checks
+//! the target stays on its line), and a filter wrapper that times the filter.
 
 use std::cell::{Cell, RefCell};
 use std::time::{Duration, Instant};
@@ -8,8 +8,9 @@ use nalgebra::DVector;
 use slag_core::belief::{BayesFilter, Belief, HistogramBelief, Transition};
 use slag_core::planner::{Observer, Plan, PlanEnd, UpdateEvent, goal_probability};
 
-use super::result::{PlanRecord, UpdateRecord};
+use super::result::{PlanRecord, Relocalisation, UpdateRecord};
 use super::sink::TrialSink;
+use super::target_motion::TargetMotion;
 use super::world::StepTruth;
 use crate::contingency::TrueScene;
 use crate::error::SimError;
@@ -56,7 +57,9 @@ fn four(v: &DVector<f64>) -> [f64; 4] {
 }
 
 /// Records every update and plan, each completed from the world's truth as
-/// it happens and streamed to a [`TrialSink`].
+/// it happens and streamed to a [`TrialSink`]; as the controller's
+/// observer it also feeds each scan to the [`TargetMotion`] check, if on,
+/// and stops the run when it reports.
 pub(crate) struct Recorder<'a> {
     radius: f64,
     geometry: BeliefGeometry,
@@ -68,9 +71,17 @@ pub(crate) struct Recorder<'a> {
     sink_time: Duration,
     pub trace: Vec<UpdateRecord>,
     pub plans: Vec<PlanRecord>,
+    pub relocalisations: Vec<Relocalisation>,
     hypothesis: Option<[f64; 4]>,
     /// Where to share the latest belief's marginal over `s`, if anywhere.
     latest_s: Option<std::rc::Rc<RefCell<Vec<f64>>>>,
+    /// Updates and plans of the controller runs before the current one
+    /// (a trial that re-localises runs the controller again).
+    update_offset: usize,
+    plan_offset: usize,
+    /// The check that the target is still on the line, if on.
+    motion: Option<TargetMotion>,
+    stop: bool,
 }
 
 impl<'a> Recorder<'a> {
@@ -90,9 +101,44 @@ impl<'a> Recorder<'a> {
             sink_time: Duration::ZERO,
             trace: Vec::new(),
             plans: Vec::new(),
+            relocalisations: Vec::new(),
             hypothesis: None,
             latest_s: None,
+            update_offset: 0,
+            plan_offset: 0,
+            motion: None,
+            stop: false,
         }
+    }
+
+    /// Where the target's face has gone, once the check has stopped the
+    /// run (see [`TargetMotion::moved_to`]).
+    pub fn moved_to(&self) -> Option<crate::robot::FrontLine> {
+        self.motion.as_ref().and_then(TargetMotion::moved_to)
+    }
+
+    /// Tells the sink the target's face was refitted on `line` (after the
+    /// last record), and keeps it for the result.
+    pub fn relocalised(&mut self, line: crate::robot::FrontLine) {
+        self.relocalisations.push(Relocalisation {
+            after_update: self.trace.len(),
+            line,
+        });
+        let started = Instant::now();
+        self.sink.on_relocalise(&line);
+        self.sink_time += started.elapsed();
+    }
+
+    /// Starts recording a new controller run on the belief frame
+    /// `geometry`, checked by `motion` (if any): its updates and plans
+    /// are numbered after those recorded so far.
+    pub fn begin_run(&mut self, geometry: BeliefGeometry, motion: Option<TargetMotion>) {
+        self.geometry = geometry;
+        self.motion = motion;
+        self.stop = false;
+        self.update_offset = self.trace.len().saturating_sub(1);
+        self.plan_offset = self.plans.len();
+        self.hypothesis = None;
     }
 
     /// Shares each update's marginal over `s` in `cell` (the motion guard
@@ -180,7 +226,7 @@ impl Observer<HistogramBelief> for Recorder<'_> {
         let solve = plan.chosen_solve();
         self.hypothesis = Some(four(&plan.hypothesis));
         self.plans.push(PlanRecord {
-            index,
+            index: index + self.plan_offset,
             after_update: self.trace.len(),
             samples: plan
                 .samples
@@ -202,11 +248,16 @@ impl Observer<HistogramBelief> for Recorder<'_> {
 
     fn on_update(&mut self, event: &UpdateEvent<'_, HistogramBelief>) {
         let known = &event.measurement.known;
+        let map = four(&event.belief.mode());
+        if let Some(motion) = self.motion.as_mut() {
+            let scan = event.measurement.z.as_slice();
+            self.stop |= motion.observe([known[0], known[1]], map[0], scan);
+        }
         self.push(UpdateRecord {
-            update: event.update + 1,
+            update: event.update + 1 + self.update_offset,
             map_error_m: f64::NAN,
             goal_probability: event.goal_probability,
-            map: four(&event.belief.mode()),
+            map,
             hypothesis: self.hypothesis,
             tip: [known[0], known[1]],
             scan: event.measurement.z.iter().copied().collect(),
@@ -219,13 +270,17 @@ impl Observer<HistogramBelief> for Recorder<'_> {
     }
 
     fn on_plan_end(&mut self, index: usize, end: PlanEnd, steps: usize) {
-        if let Some(p) = self.plans.get_mut(index) {
+        if let Some(p) = self.plans.get_mut(index + self.plan_offset) {
             p.end = Some(end);
             p.steps_executed = steps;
             let started = Instant::now();
             self.sink.on_plan(p);
             self.sink_time += started.elapsed();
         }
+    }
+
+    fn stop_requested(&mut self) -> bool {
+        self.stop
     }
 }
 

@@ -107,13 +107,18 @@ pub struct TrialSummary {
     pub pushes: usize,
     /// How far the target's front-left corner moved during the trial (m;
     /// truth, for metrics: the robot's models hold the target fixed, so a
-    /// trial that moved it localises against a frame that is gone).
+    /// trial that moved it localises against a frame that is gone unless
+    /// it re-localises).
     #[serde(default)]
     pub target_moved_m: f64,
     /// How far the target turned during the trial (rad, in `(−π, π]`;
     /// truth, for metrics).
     #[serde(default)]
     pub target_turned_rad: f64,
+    /// Re-localisations made (`planner.relocalise`): the robot saw the
+    /// target off its line and refitted its face.
+    #[serde(default)]
+    pub relocalisations: usize,
     /// The controller's stop reason.
     pub termination: Termination,
     /// `Θ` at the end.
@@ -136,6 +141,47 @@ pub struct TrialResult {
     pub scene: TrueScene,
     /// The target's front-face line fitted on the first scan: the frame in
     /// which the belief's coordinates `(s, dx, dy, dθ)` place the boxes
-    /// ([`crate::robot::BeliefGeometry`]).
+    /// ([`crate::robot::BeliefGeometry`]), until a re-localisation (see
+    /// [`TrialResult::line_at`]).
     pub line: FrontLine,
+    /// The re-localisations (`planner.relocalise`), in order: each refitted
+    /// the target's face after a filter update, and the later records'
+    /// coordinates are on its line.
+    #[serde(default)]
+    pub relocalisations: Vec<Relocalisation>,
+}
+
+/// A re-localisation: the target was seen off its line and its face
+/// refitted.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Relocalisation {
+    /// The filter update (1-based) whose scan showed it; records after it
+    /// are on `line`.
+    pub after_update: usize,
+    /// The refitted front face.
+    pub line: FrontLine,
+}
+
+impl TrialResult {
+    /// The line on which filter update `update`'s record (1-based) places
+    /// the boxes: the update that showed the target moved is still on the
+    /// old line.
+    pub fn line_of_update(&self, update: usize) -> FrontLine {
+        self.relocalisations
+            .iter()
+            .rev()
+            .find(|r| r.after_update < update)
+            .map_or(self.line, |r| r.line)
+    }
+
+    /// The line on which `plan`'s hypothesis and samples place the boxes:
+    /// a plan made after the update that showed the target moved is on the
+    /// new line.
+    pub fn line_of_plan(&self, plan: &PlanRecord) -> FrontLine {
+        self.relocalisations
+            .iter()
+            .rev()
+            .find(|r| r.after_update <= plan.after_update)
+            .map_or(self.line, |r| r.line)
+    }
 }

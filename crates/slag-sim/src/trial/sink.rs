@@ -14,7 +14,8 @@ use crate::robot::FrontLine;
 /// update (the first scan's first), with [`TrialSink::on_plan`] for each
 /// plan when its execution ends (its record is final only then: see
 /// [`PlanRecord::end`]), after the last update it executed and before the
-/// next plan's first update.
+/// next plan's first update, and [`TrialSink::on_relocalise`] where the
+/// trial re-localised.
 pub trait TrialSink {
     /// The scene was drawn and the target's front face fitted on the first
     /// scan (what places the belief's coordinates in the world), before any
@@ -27,6 +28,12 @@ pub trait TrialSink {
     /// A plan's record, once its execution ended
     /// (`result.plans[record.index]`).
     fn on_plan(&mut self, _record: &PlanRecord) {}
+
+    /// The target was seen off its line and its face refitted on `line`
+    /// (`planner.relocalise`): later records place the boxes on it. Comes
+    /// after the update that showed it and the end of the plan it
+    /// stopped.
+    fn on_relocalise(&mut self, _line: &FrontLine) {}
 }
 
 /// A sink that ignores everything ([`super::run_trial`]'s).

@@ -1,0 +1,393 @@
+//! The robot's check that the target is still on the line its belief is
+//! expressed on, and the settings of re-localising when it is not.
+//!
+//! The tracking model holds the target fixed on the front line fitted at
+//! the start. When the belief is confidently wrong about the target's
+//! corner (a pressed pair read as one face), the paddle pushes "the
+//! occluder" next to the believed corner and moves the target instead;
+//! the belief then follows scans its model cannot explain. The robot can
+//! see this in its own scans: right of the corner it believes in, the
+//! target's face must be on the line, and there the rays read well behind
+//! it.
+//!
+//! [`TargetMotion`] takes the rays whose crossing with the line lies in
+//! `(s + 1 cm, s + 11 cm)`, `s` the belief's MAP corner after the scan
+//! (inside the narrowest admissible target), and reports the target
+//! moved when, on `consecutive_scans` scans in a row, at least
+//! `min_rays` such rays exist and a fraction `fraction` of them read more
+//! than `behind_m` beyond the line. It then refits the target's face
+//! (RANSAC refined from the line through those hits, or from the old
+//! line's direction through the tip) and accepts the new line only if it
+//! faces the laser (within 60°) and no hit right of the refitted face lies
+//! on the old line: a face still there is the target, and what moved was
+//! the occluder (the belief's corner was left of the true one).
+
+use nalgebra::{Point2, Vector2};
+use serde::{Deserialize, Serialize};
+
+use crate::config::ScenarioConfig;
+use crate::error::SimError;
+use crate::laser::{Laser, Scan};
+use crate::robot::{FrontLine, refit_front_face};
+
+/// Re-localisation after the target is seen to have moved
+/// (`[planner.relocalise]`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct RelocaliseConfig {
+    /// Re-localisations allowed per trial; 0 never checks (the paper's
+    /// robot). Default `2` (measured with the other defaults: hard seeds
+    /// 0–287 171 / 288 against 167 / 288 with 0, failures of 10 cm or more
+    /// 36 against 39, no trial lost; on seeds 144–287, which chose
+    /// nothing, 72 against 71; easy seeds 0–143 and both contingencies'
+    /// seeds 0–11 unchanged, as it never fired there).
+    pub max_relocalisations: usize,
+    /// How far beyond the line a reading counts as "the face is not there"
+    /// (m). Default `0.03` (choice: 3 σ of the laser).
+    pub behind_m: f64,
+    /// The fraction of the checked rays that must read beyond. Default
+    /// `0.6` (choice).
+    pub fraction: f64,
+    /// The fewest rays checked for a scan to count. Default `4` (choice).
+    pub min_rays: usize,
+    /// Scans in a row that must show it. Default `3` (choice).
+    pub consecutive_scans: usize,
+}
+
+impl Default for RelocaliseConfig {
+    fn default() -> Self {
+        Self {
+            max_relocalisations: 2,
+            behind_m: 0.03,
+            fraction: 0.6,
+            min_rays: 4,
+            consecutive_scans: 3,
+        }
+    }
+}
+
+impl RelocaliseConfig {
+    /// Checks every field, naming the first bad one.
+    pub fn validate(&self) -> Result<(), SimError> {
+        let field = |f: &str| format!("planner.relocalise.{f}");
+        if !(self.behind_m.is_finite() && self.behind_m > 0.0) {
+            return Err(SimError::invalid_config(
+                field("behind_m"),
+                format!("must be a positive distance, got {}", self.behind_m),
+            ));
+        }
+        if !(self.fraction > 0.0 && self.fraction <= 1.0) {
+            return Err(SimError::invalid_config(
+                field("fraction"),
+                format!("must lie in (0, 1], got {}", self.fraction),
+            ));
+        }
+        if self.min_rays == 0 {
+            return Err(SimError::invalid_config(
+                field("min_rays"),
+                "must be at least 1",
+            ));
+        }
+        if self.consecutive_scans == 0 {
+            return Err(SimError::invalid_config(
+                field("consecutive_scans"),
+                "must be at least 1",
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// The checked window along the line from the believed corner (m): 1 cm
+/// in, to 1 cm short of the narrowest box (`geometry.box_width_m.min`).
+const WINDOW_IN_M: f64 = 0.01;
+/// Hits on the old line right of a refitted face that keep the old line.
+const OLD_LINE_HITS: usize = 2;
+
+/// The largest angle from the world `x` axis of a refitted front face
+/// (rad): beyond 60° the laser, looking along `+y`, would not see it as a
+/// face.
+const MAX_FACE_ANGLE_RAD: f64 = std::f64::consts::FRAC_PI_3;
+
+/// The check (see the module documentation).
+#[derive(Clone, Debug)]
+pub(crate) struct TargetMotion {
+    scenario: ScenarioConfig,
+    angles: Vec<f64>,
+    /// The refitted face once the target has been seen moved.
+    moved_to: Option<FrontLine>,
+    line: FrontLine,
+    e1: Vector2<f64>,
+    e2: Vector2<f64>,
+    /// Ray directions in the laser frame (a pure translation of the world).
+    dirs: Vec<Vector2<f64>>,
+    mount_m: f64,
+    max_range_m: f64,
+    window_m: f64,
+    config: RelocaliseConfig,
+    run: usize,
+    /// The last scan's hits beyond the line in the window (world).
+    behind: Vec<Point2<f64>>,
+}
+
+impl TargetMotion {
+    pub fn new(
+        line: FrontLine,
+        angles: &[f64],
+        scenario: &ScenarioConfig,
+        config: RelocaliseConfig,
+    ) -> Self {
+        let mount_m = scenario.laser.mount_offset_m;
+        let max_range_m = scenario.filter.max_range_m(scenario);
+        let min_width_m = scenario.geometry.box_width_m.min;
+        Self {
+            scenario: scenario.clone(),
+            angles: angles.to_vec(),
+            moved_to: None,
+            line,
+            e1: line.along(),
+            e2: line.normal(),
+            dirs: angles.iter().map(|a| Laser::direction(*a)).collect(),
+            mount_m,
+            max_range_m,
+            window_m: min_width_m - WINDOW_IN_M,
+            config,
+            run: 0,
+            behind: Vec::new(),
+        }
+    }
+
+    /// Takes one scan from the tip `tip` with the belief's MAP `s` after
+    /// it; `true` once the target has been seen off its line.
+    pub fn observe(&mut self, tip: [f64; 2], map_s: f64, scan: &[f64]) -> bool {
+        let tip = Point2::new(tip[0], tip[1]);
+        let s_ref = map_s;
+        let laser = tip - Vector2::new(0.0, self.mount_m);
+        let from_line = (laser - self.line.origin).dot(&self.e2);
+        let mut checked = 0usize;
+        self.behind.clear();
+        for (d, &z) in self.dirs.iter().zip(scan) {
+            let den = d.dot(&self.e2);
+            if den <= 1e-6 {
+                continue;
+            }
+            let t = -from_line / den;
+            if t <= 0.0 {
+                continue;
+            }
+            let c = (laser + t * d - self.line.origin).dot(&self.e1);
+            if !(c > s_ref + WINDOW_IN_M && c < s_ref + self.window_m) {
+                continue;
+            }
+            checked += 1;
+            if z - t > self.config.behind_m && z < self.max_range_m {
+                self.behind.push(laser + z * d);
+            }
+        }
+        let seen = checked >= self.config.min_rays
+            && self.behind.len() as f64 >= self.config.fraction * checked as f64;
+        self.run = if seen { self.run + 1 } else { 0 };
+        if self.moved_to.is_none() && self.run >= self.config.consecutive_scans {
+            self.moved_to = self.refit(tip, laser, scan);
+        }
+        self.moved_to.is_some()
+    }
+
+    /// The target's face where it has gone, once [`TargetMotion::observe`]
+    /// has reported it.
+    pub fn moved_to(&self) -> Option<FrontLine> {
+        self.moved_to
+    }
+
+    /// The refitted face (see the module documentation), `None` when no
+    /// admissible face is found or the old line still holds a face right
+    /// of it.
+    fn refit(&self, tip: Point2<f64>, laser: Point2<f64>, scan: &[f64]) -> Option<FrontLine> {
+        let facing = |l: &FrontLine| l.angle_rad.abs() <= MAX_FACE_ANGLE_RAD;
+        let full = Scan {
+            ranges: scan.to_vec(),
+            angles: self.angles.clone(),
+        };
+        let at_tip = FrontLine {
+            origin: tip,
+            angle_rad: self.line.angle_rad,
+        };
+        let fit = self
+            .moved_face()
+            .filter(facing)
+            .into_iter()
+            .chain([at_tip])
+            .filter_map(|seed| refit_front_face(&full, &laser, &seed, &self.scenario).ok())
+            .find(|fit| facing(&fit.line))?;
+        // Rays right of the face (a smaller angle points further right)
+        // that hit the old line: the target is still there.
+        let first = *fit.inliers.first()?;
+        let band = self.scenario.filter.ransac.inlier_threshold_m;
+        let on_old_line = (0..first)
+            .filter(|&r| {
+                let (Some(&z), Some(d)) = (scan.get(r), self.dirs.get(r)) else {
+                    return false;
+                };
+                z < self.max_range_m
+                    && ((laser + z * d) - self.line.origin).dot(&self.e2).abs() < band
+            })
+            .count();
+        (on_old_line < OLD_LINE_HITS).then_some(fit.line)
+    }
+
+    /// The line through the last scan's hits behind the line in the
+    /// window (where the target's face has gone), by total least squares:
+    /// the seed from which the trial refits the target's face. `None` with
+    /// fewer than two such hits or when they do not span a direction.
+    pub fn moved_face(&self) -> Option<FrontLine> {
+        let n = self.behind.len();
+        if n < 2 {
+            return None;
+        }
+        let mean = self
+            .behind
+            .iter()
+            .fold(Vector2::zeros(), |acc, p| acc + p.coords)
+            / n as f64;
+        let (mut sxx, mut sxy, mut syy) = (0.0, 0.0, 0.0);
+        for p in &self.behind {
+            let d = p.coords - mean;
+            sxx += d.x * d.x;
+            sxy += d.x * d.y;
+            syy += d.y * d.y;
+        }
+        if sxx + syy <= 0.0 {
+            return None;
+        }
+        // The principal direction, oriented to the target's right (x ≥ 0).
+        let mut angle = 0.5 * (2.0 * sxy).atan2(sxx - syy);
+        if angle.cos() < 0.0 {
+            angle += std::f64::consts::PI;
+        }
+        angle = angle.sin().atan2(angle.cos());
+        angle.is_finite().then(|| FrontLine {
+            origin: Point2::from(mean),
+            angle_rad: angle,
+        })
+    }
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+
+    const MOUNT: f64 = 0.10;
+
+    /// The ranges of a fan from `laser` against the horizontal segments
+    /// `(x_from, x_to, y)` (nearest hit), `max` where none is hit.
+    fn scan(laser: Point2<f64>, angles: &[f64], faces: &[(f64, f64, f64)], max: f64) -> Vec<f64> {
+        angles
+            .iter()
+            .map(|a| {
+                let d = Laser::direction(*a);
+                faces
+                    .iter()
+                    .filter_map(|&(x0, x1, y)| {
+                        let t = (y - laser.y) / d.y;
+                        let x = laser.x + t * d.x;
+                        (t > 0.0 && x >= x0 && x <= x1).then_some(t)
+                    })
+                    .fold(max, f64::min)
+            })
+            .collect()
+    }
+
+    fn angles() -> Vec<f64> {
+        let half = std::f64::consts::FRAC_PI_6;
+        (0..60)
+            .map(|i| -half + 2.0 * half * i as f64 / 59.0)
+            .collect()
+    }
+
+    fn check() -> TargetMotion {
+        let line = FrontLine {
+            origin: Point2::new(0.0, 0.35),
+            angle_rad: 0.0,
+        };
+        TargetMotion::new(
+            line,
+            &angles(),
+            &ScenarioConfig::default(),
+            RelocaliseConfig {
+                max_relocalisations: 1,
+                ..RelocaliseConfig::default()
+            },
+        )
+    }
+
+    /// The tip at the line just left of the believed corner `s = 0`: the
+    /// target's face from 0 to 0.2 m on the line, the occluder pushed 5 cm
+    /// back left of it. Kept on the line, the target is never reported;
+    /// pushed 6 cm back, it is on the third scan, and the refit seed lies
+    /// on its face.
+    #[test]
+    fn a_target_pushed_off_its_line_is_reported_and_a_pushed_occluder_is_not() {
+        let tip = [-0.02, 0.35];
+        let laser = Point2::new(tip[0], tip[1] - MOUNT);
+        let occluder = (-0.2, -0.005, 0.40);
+        let mut still = check();
+        let in_place = scan(laser, &angles(), &[occluder, (0.0, 0.2, 0.35)], 1.0);
+        for _ in 0..10 {
+            assert!(!still.observe(tip, 0.0, &in_place));
+        }
+        let mut moved = check();
+        let pushed = scan(laser, &angles(), &[occluder, (0.0, 0.2, 0.41)], 1.0);
+        assert!(!moved.observe(tip, 0.0, &pushed));
+        assert!(!moved.observe(tip, 0.0, &pushed));
+        assert!(moved.observe(tip, 0.0, &pushed));
+        let face = moved.moved_face().unwrap();
+        assert!((face.origin.y - 0.41).abs() < 1e-9, "{face:?}");
+        assert!(face.angle_rad.abs() < 1e-9, "{face:?}");
+        // Once reported, it stays reported (the run stops there).
+        assert!(moved.observe(tip, 0.0, &in_place));
+    }
+
+    /// The belief's corner 10 cm left of the true one: the occluder the
+    /// paddle pushed 5 cm back lies where the belief puts the target's
+    /// face, but the scan sees the target's face still on the line right
+    /// of it, so the line is kept.
+    #[test]
+    fn a_face_still_on_the_line_right_of_the_moved_one_keeps_the_line() {
+        let tip = [-0.05, 0.33];
+        let laser = Point2::new(tip[0], tip[1] - MOUNT);
+        let z = scan(
+            laser,
+            &angles(),
+            &[(-0.3, -0.005, 0.40), (0.0, 0.2, 0.35)],
+            1.0,
+        );
+        let mut check = check();
+        for _ in 0..10 {
+            assert!(!check.observe(tip, -0.1, &z));
+        }
+        // The window did see the face gone: only the refit's check kept
+        // the line.
+        assert!(check.run >= 3 && check.moved_face().is_some());
+    }
+
+    #[test]
+    fn bad_settings_name_the_field() {
+        let bad = RelocaliseConfig {
+            fraction: 0.0,
+            ..RelocaliseConfig::default()
+        };
+        assert_eq!(
+            bad.validate().unwrap_err().field(),
+            Some("planner.relocalise.fraction")
+        );
+        let bad = RelocaliseConfig {
+            behind_m: f64::NAN,
+            ..RelocaliseConfig::default()
+        };
+        assert_eq!(
+            bad.validate().unwrap_err().field(),
+            Some("planner.relocalise.behind_m")
+        );
+    }
+}
