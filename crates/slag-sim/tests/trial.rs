@@ -62,6 +62,19 @@ struct Streamed<'a> {
     log: LiveLog<'a>,
 }
 
+impl<'a> Streamed<'a> {
+    fn to(log: LiveLog<'a>) -> Self {
+        Self {
+            starts: Vec::new(),
+            updates: Vec::new(),
+            plans: Vec::new(),
+            plan_after: Vec::new(),
+            relocalised: Vec::new(),
+            log,
+        }
+    }
+}
+
 impl TrialSink for Streamed<'_> {
     fn on_start(&mut self, scene: &TrueScene, line: &FrontLine) {
         assert!(self.updates.is_empty() && self.plans.is_empty());
@@ -90,14 +103,7 @@ fn a_streamed_trial_is_its_result_and_its_live_log_the_logged_result() {
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     let path = dir.join("live.mcap");
-    let mut sink = Streamed {
-        starts: Vec::new(),
-        updates: Vec::new(),
-        plans: Vec::new(),
-        plan_after: Vec::new(),
-        relocalised: Vec::new(),
-        log: LiveLog::create(&path, &config).unwrap(),
-    };
+    let mut sink = Streamed::to(LiveLog::create(&path, &config).unwrap());
     let result = run_trial_observed(&config, Contingency::Hard, 0, &mut sink).unwrap();
     // The sink does not change the trial.
     let plain = run_trial(&config, Contingency::Hard, 0).unwrap();
@@ -155,14 +161,7 @@ fn a_trial_that_pushed_its_target_relocalises_and_still_reaches_the_corner() {
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     let path = dir.join("live.mcap");
-    let mut sink = Streamed {
-        starts: Vec::new(),
-        updates: Vec::new(),
-        plans: Vec::new(),
-        plan_after: Vec::new(),
-        relocalised: Vec::new(),
-        log: LiveLog::create(&path, &config).unwrap(),
-    };
+    let mut sink = Streamed::to(LiveLog::create(&path, &config).unwrap());
     let result = run_trial_observed(&config, Contingency::Hard, 92, &mut sink).unwrap();
     let s = &result.summary;
     assert!(s.target_moved_m > 0.02, "the target was not pushed: {s:?}");
