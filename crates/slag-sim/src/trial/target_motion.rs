@@ -18,9 +18,10 @@
 //! than `behind_m` beyond the line. It then refits the target's face
 //! (RANSAC refined from the line through those hits, or from the old
 //! line's direction through the tip) and accepts the new line only if it
-//! faces the laser (within 60°) and no hit right of the refitted face lies
-//! on the old line: a face still there is the target, and what moved was
-//! the occluder (the belief's corner was left of the true one).
+//! faces the laser (within 60°) and fewer than two hits right of the
+//! refitted face lie on the old line: a face still there is the target,
+//! and what moved was the occluder (the belief's corner was left of the
+//! true one).
 
 use nalgebra::{Point2, Vector2};
 use serde::{Deserialize, Serialize};
