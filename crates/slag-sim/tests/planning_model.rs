@@ -218,14 +218,17 @@ fn observation_derivatives_match_finite_differences() {
     }
 }
 
-/// The goal's allocation-free squared norm is the residual's, bit for bit
-/// (`Θ` uses it; the trace must not depend on which is called).
+/// The goal's allocation-free squared norm is the squared distance from
+/// the tip to the target's corner at `s` along the line, worked out here,
+/// and bit for bit the residual's (`Θ` uses it; the trace must not depend
+/// on which is called).
 #[test]
-fn the_goal_norm_is_the_residuals() {
+fn the_goal_norm_is_the_tips_squared_distance_to_the_corner() {
+    let (origin, angle) = (Point2::new(0.01, 0.35), 0.2_f64);
     let m = model(
         FrontLine {
-            origin: Point2::new(0.01, 0.35),
-            angle_rad: 0.2,
+            origin,
+            angle_rad: angle,
         },
         0.005,
     );
@@ -239,11 +242,12 @@ fn the_goal_norm_is_the_residuals() {
             -0.01,
             0.1
         ];
+        let corner = origin + x[2] * Vector2::new(angle.cos(), angle.sin());
+        let truth = (Point2::new(x[0], x[1]) - corner).norm_squared();
+        let n2 = m.residual_norm_squared(&x).unwrap();
+        assert!((n2 - truth).abs() <= 1e-15, "{n2} against {truth}");
         let direct = m.residual(&x).unwrap().norm_squared();
-        assert_eq!(
-            m.residual_norm_squared(&x).unwrap().to_bits(),
-            direct.to_bits()
-        );
+        assert_eq!(n2.to_bits(), direct.to_bits());
     }
     assert!(m.residual_norm_squared(&dvector![0.0, 0.0]).is_err());
 }

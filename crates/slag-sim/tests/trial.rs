@@ -96,6 +96,27 @@ impl TrialSink for Streamed<'_> {
     }
 }
 
+/// Finishes `sink`'s live log at `path` and checks it reads back whole and
+/// holds the messages the post-hoc log of `result` does; returns how many.
+fn live_log_is_the_logged_result(
+    sink: Streamed<'_>,
+    path: &std::path::Path,
+    config: &TrialConfig,
+    result: &slag_sim::trial::TrialResult,
+) -> usize {
+    sink.log.finish(&result.summary).unwrap();
+    let live = read_messages_lenient(&std::fs::read(path).unwrap());
+    let mut after = std::io::Cursor::new(Vec::new());
+    write_trial_log(&mut after, "after", config, result).unwrap();
+    let after = read_messages_lenient(after.get_ref());
+    assert_eq!(live.error, None);
+    assert!(
+        live.messages == after.messages,
+        "live and post-hoc logs differ"
+    );
+    live.messages.len()
+}
+
 #[test]
 fn a_streamed_trial_is_its_result_and_its_live_log_the_logged_result() {
     let config = TrialConfig::default();
@@ -130,21 +151,8 @@ fn a_streamed_trial_is_its_result_and_its_live_log_the_logged_result() {
     assert_eq!(sink.plan_after, ends);
 
     // The live log holds the messages the post-hoc log of the result does.
-    let Streamed { log, .. } = sink;
-    log.finish(&result.summary).unwrap();
-    let live = read_messages_lenient(&std::fs::read(&path).unwrap());
-    let mut after = std::io::Cursor::new(Vec::new());
-    write_trial_log(&mut after, "after", &config, &result).unwrap();
-    let after = read_messages_lenient(after.get_ref());
-    assert_eq!(live.error, None);
-    assert_eq!(
-        live.messages.len(),
-        6 * result.trace.len() + result.plans.len()
-    );
-    assert!(
-        live.messages == after.messages,
-        "live and post-hoc logs differ"
-    );
+    let messages = live_log_is_the_logged_result(sink, &path, &config, &result);
+    assert_eq!(messages, 6 * result.trace.len() + result.plans.len());
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -208,17 +216,7 @@ fn a_trial_that_pushed_its_target_relocalises_and_still_reaches_the_corner() {
         .collect();
     assert_eq!(sink.relocalised, streamed);
 
-    let Streamed { log, .. } = sink;
-    log.finish(&result.summary).unwrap();
-    let live = read_messages_lenient(&std::fs::read(&path).unwrap());
-    let mut after = std::io::Cursor::new(Vec::new());
-    write_trial_log(&mut after, "after", &config, &result).unwrap();
-    let after = read_messages_lenient(after.get_ref());
-    assert_eq!(live.error, None);
-    assert!(
-        live.messages == after.messages,
-        "live and post-hoc logs differ"
-    );
+    live_log_is_the_logged_result(sink, &path, &config, &result);
     let _ = std::fs::remove_dir_all(&dir);
 
     // The paper's robot, which never re-localises, ends far from the corner.

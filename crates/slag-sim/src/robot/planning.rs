@@ -271,23 +271,29 @@ impl Observation for PlanningModel {
     }
 }
 
+impl PlanningModel {
+    /// The goal residual's components: the tip less the target's corner.
+    fn tip_from_corner(&self, x: &DVector<f64>) -> Result<[f64; 2]> {
+        check_len("box state", 6, x.len())?;
+        let corner = self.geometry.target_corner(&[x[2], x[3], x[4], x[5]]);
+        Ok([x[0] - corner.x, x[1] - corner.y])
+    }
+}
+
 impl Goal for PlanningModel {
     fn dim(&self) -> usize {
         2
     }
 
     fn residual(&self, x: &DVector<f64>) -> Result<DVector<f64>> {
-        check_len("box state", 6, x.len())?;
-        let corner = self.geometry.target_corner(&[x[2], x[3], x[4], x[5]]);
-        Ok(dvector![x[0] - corner.x, x[1] - corner.y])
+        let [gx, gy] = self.tip_from_corner(x)?;
+        Ok(dvector![gx, gy])
     }
 
     /// [`Goal::residual`]'s squared norm, without allocating it (`Θ` asks
     /// for it once per cell after every filter update).
     fn residual_norm_squared(&self, x: &DVector<f64>) -> Result<f64> {
-        check_len("box state", 6, x.len())?;
-        let corner = self.geometry.target_corner(&[x[2], x[3], x[4], x[5]]);
-        let (gx, gy) = (x[0] - corner.x, x[1] - corner.y);
+        let [gx, gy] = self.tip_from_corner(x)?;
         Ok(gx * gx + gy * gy)
     }
 

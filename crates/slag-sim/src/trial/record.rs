@@ -75,10 +75,6 @@ pub(crate) struct Recorder<'a> {
     hypothesis: Option<[f64; 4]>,
     /// Where to share the latest belief's marginal over `s`, if anywhere.
     latest_s: Option<std::rc::Rc<RefCell<Vec<f64>>>>,
-    /// Updates and plans of the controller runs before the current one
-    /// (a trial that re-localises runs the controller again).
-    update_offset: usize,
-    plan_offset: usize,
     /// The check that the target is still on the line, if on.
     motion: Option<TargetMotion>,
     stop: bool,
@@ -104,8 +100,6 @@ impl<'a> Recorder<'a> {
             relocalisations: Vec::new(),
             hypothesis: None,
             latest_s: None,
-            update_offset: 0,
-            plan_offset: 0,
             motion: None,
             stop: false,
         }
@@ -130,14 +124,13 @@ impl<'a> Recorder<'a> {
     }
 
     /// Starts recording a new controller run on the belief frame
-    /// `geometry`, checked by `motion` (if any): its updates and plans
-    /// are numbered after those recorded so far.
+    /// `geometry`, checked by `motion` (if any). Records and plans are
+    /// numbered by what has been recorded, so a later run's continue the
+    /// trial's.
     pub fn begin_run(&mut self, geometry: BeliefGeometry, motion: Option<TargetMotion>) {
         self.geometry = geometry;
         self.motion = motion;
         self.stop = false;
-        self.update_offset = self.trace.len().saturating_sub(1);
-        self.plan_offset = self.plans.len();
         self.hypothesis = None;
     }
 
@@ -222,11 +215,11 @@ impl<'a> Recorder<'a> {
 }
 
 impl Observer<HistogramBelief> for Recorder<'_> {
-    fn on_plan(&mut self, index: usize, plan: &Plan<HistogramBelief>) {
+    fn on_plan(&mut self, _index: usize, plan: &Plan<HistogramBelief>) {
         let solve = plan.chosen_solve();
         self.hypothesis = Some(four(&plan.hypothesis));
         self.plans.push(PlanRecord {
-            index: index + self.plan_offset,
+            index: self.plans.len(),
             after_update: self.trace.len(),
             samples: plan
                 .samples
@@ -254,7 +247,7 @@ impl Observer<HistogramBelief> for Recorder<'_> {
             self.stop |= motion.observe([known[0], known[1]], map[0], scan);
         }
         self.push(UpdateRecord {
-            update: event.update + 1 + self.update_offset,
+            update: self.trace.len() + 1,
             map_error_m: f64::NAN,
             goal_probability: event.goal_probability,
             map,
@@ -269,8 +262,9 @@ impl Observer<HistogramBelief> for Recorder<'_> {
         });
     }
 
-    fn on_plan_end(&mut self, index: usize, end: PlanEnd, steps: usize) {
-        if let Some(p) = self.plans.get_mut(index + self.plan_offset) {
+    fn on_plan_end(&mut self, _index: usize, end: PlanEnd, steps: usize) {
+        // The plan ending is the last made (`_index` counts this run's).
+        if let Some(p) = self.plans.last_mut() {
             p.end = Some(end);
             p.steps_executed = steps;
             let started = Instant::now();
