@@ -8,8 +8,12 @@ import pytest
 
 import slag
 from step_edge import (
+    BASELINE,
     GRID_BINS,
+    NOISE_STD,
     START,
+    STEP_HEIGHT,
+    STEP_WIDTH,
     StepEdge,
     StepEdgeFiniteDifferences,
     StepEdgeWorld,
@@ -92,6 +96,47 @@ def test_controller_run_with_python_model_matches_rust(prior):
     assert abs(py["known"][-1, 0] - edge) < 0.02
     assert py["theta"][-1] >= 0.5
     assert py["z"].shape == (py["updates"], 1) and py["mode"].shape == (py["updates"], 1)
+
+
+def test_on_update_can_stop_the_run_and_a_second_run_continues(prior):
+    edge = 0.093
+    seen = []
+
+    def stop_after_three(update):
+        seen.append(update)
+        return update["update"] == 2
+
+    world = StepEdgeWorld(edge, seed=5)
+    first = slag.run_controller(RUST, prior, world, seed=7, on_update=stop_after_three)
+    assert first["termination"] == "stopped"
+    # One measurement per action: the run stops on the third.
+    assert first["updates"] == 3 and len(seen) == 3
+    assert [u["update"] for u in seen] == [0, 1, 2]
+    np.testing.assert_allclose(seen[-1]["known"], first["known"][-1])
+    assert seen[-1]["theta"] == first["theta"][-1]
+    assert first["plans"][-1]["end"] == "stopped"
+    # The returned belief is the filter's after those three scans: Bayes'
+    # rule by hand on the grid, with the model's Gaussian likelihood.
+    e = prior.centres[:, 0]
+    log_post = prior.log_probabilities.copy()
+    for q, z in zip(first["known"][:, 0], first["z"][:, 0]):
+        h = BASELINE - STEP_HEIGHT / (1.0 + np.exp(-(q - e) / STEP_WIDTH))
+        log_post += -0.5 * ((z - h) / NOISE_STD) ** 2
+    post = np.exp(log_post - log_post.max())
+    np.testing.assert_allclose(first["belief"].probabilities, post / post.sum(), atol=1e-12)
+    second = slag.run_controller(RUST, first["belief"], world, seed=8)
+    assert second["termination"] == "goal_reached"
+    assert abs(world.q - edge) < 0.02
+
+
+def test_an_exception_in_on_update_stops_the_run_and_is_raised(prior):
+    def broken(update):
+        raise ValueError("observer broke at update %d" % update["update"])
+
+    with pytest.raises(ValueError, match="observer broke at update 0"):
+        slag.run_controller(RUST, prior, StepEdgeWorld(0.093, seed=5), seed=7, on_update=broken)
+    with pytest.raises(TypeError, match="on_update: need a callable"):
+        slag.run_controller(RUST, prior, StepEdgeWorld(0.093, seed=5), on_update=3)
 
 
 def test_particle_belief_controller_run():

@@ -226,4 +226,5 @@ def run_controller(
     seed: int = 0,
     static_world: bool = True,
     filter: dict[str, Any] | None = None,
+    on_update: Callable[[dict[str, Any]], bool | None] | None = None,
 ) -> dict[str, Any]: ...

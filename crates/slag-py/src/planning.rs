@@ -356,9 +356,14 @@ pub fn create_plan<'py>(
     Ok(plan.to_dict(py, m, n)?)
 }
 
-/// Records plans and updates of a controller run.
+/// Records plans and updates of a controller run, and calls the user's
+/// `on_update` after each update (a truthy return asks the run to stop;
+/// an exception stops it and is raised once the run has ended).
 #[derive(Default)]
 struct Recorder {
+    on_update: Option<Py<PyAny>>,
+    stop: bool,
+    error: Option<PyErr>,
     plans: Vec<PlanData>,
     known: Vec<Vec<f64>>,
     z: Vec<Vec<f64>>,
@@ -381,6 +386,30 @@ impl<B: Belief> Observer<B> for Recorder {
         self.mode.push(e.belief.mode().as_slice().to_vec());
         self.plan.push(e.plan as f64);
         self.step.push(e.step as f64);
+        if let (Some(callback), None) = (&self.on_update, &self.error) {
+            let asked = Python::attach(|py| -> PyResult<bool> {
+                let update = PyDict::new(py);
+                update.set_item("update", self.theta.len() - 1)?;
+                update.set_item("known", vector(py, e.measurement.known.as_slice().to_vec()))?;
+                update.set_item("z", vector(py, e.measurement.z.as_slice().to_vec()))?;
+                update.set_item("action", vector(py, e.action.as_slice().to_vec()))?;
+                update.set_item("theta", e.goal_probability)?;
+                update.set_item("mode", vector(py, e.belief.mode().as_slice().to_vec()))?;
+                update.set_item("plan", e.plan)?;
+                update.set_item("step", e.step)?;
+                callback.bind(py).call1((update,))?.is_truthy()
+            });
+            match asked {
+                Ok(stop) => self.stop |= stop,
+                Err(error) => {
+                    self.error = Some(error);
+                    self.stop = true;
+                }
+            }
+        }
+    }
+    fn stop_requested(&mut self) -> bool {
+        self.stop
     }
     fn on_plan_end(&mut self, index: usize, end: PlanEnd, steps: usize) {
         if let Some(p) = self.plans.get_mut(index) {
@@ -399,6 +428,7 @@ struct RunData<B> {
     recorder: Recorder,
 }
 
+#[allow(clippy::too_many_arguments)]
 fn run_with<F: BayesFilter + Sync>(
     py: Python<'_>,
     model: &AnyModel,
@@ -407,6 +437,7 @@ fn run_with<F: BayesFilter + Sync>(
     world: &mut PyWorld,
     settings: ControllerSettings,
     seed: u64,
+    on_update: Option<Py<PyAny>>,
 ) -> PyResultOf<RunData<F::Belief>>
 where
     F::Belief: Send,
@@ -414,8 +445,14 @@ where
     without_gil(py, || {
         let controller = Controller::new(model, model, model, filter, settings)?;
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
-        let mut recorder = Recorder::default();
+        let mut recorder = Recorder {
+            on_update,
+            ..Recorder::default()
+        };
         let s = controller.run(belief, world, &mut recorder, &mut rng)?;
+        if let Some(error) = recorder.error.take() {
+            return Err(error.into());
+        }
         Ok(RunData {
             termination: s.termination,
             updates: s.updates,
@@ -441,6 +478,13 @@ where
 ///     seed: the planner's sampling stream.
 ///     static_world: the uncertain part never moves.
 ///     filter: a dict of particle-filter settings (particle beliefs).
+///     on_update: called after each filter update with a dict (`update`,
+///         its index in this run; `known`, `z`, `action`, `theta`, `mode`,
+///         `plan`, `step`). A truthy return stops the run once the current
+///         action's remaining measurements are filtered (termination
+///         `"stopped"`); call `run_controller` again with the returned
+///         belief to continue. An exception it raises stops the run and is
+///         raised from `run_controller`.
 ///
 /// Returns:
 ///     dict: `termination`, `updates`, `goal_probability`, `belief` (the
@@ -448,7 +492,7 @@ where
 ///     `steps_executed`) and per-update arrays `known`, `z`, `action`,
 ///     `theta`, `mode`, `plan`, `step`.
 #[pyfunction]
-#[pyo3(signature = (model, belief, world, *, settings = None, seed = 0, static_world = true, filter = None))]
+#[pyo3(signature = (model, belief, world, *, settings = None, seed = 0, static_world = true, filter = None, on_update = None))]
 #[allow(clippy::too_many_arguments)]
 pub fn run_controller<'py>(
     py: Python<'py>,
@@ -459,7 +503,16 @@ pub fn run_controller<'py>(
     seed: u64,
     static_world: bool,
     filter: Option<&Bound<'py, PyAny>>,
+    on_update: Option<&Bound<'py, PyAny>>,
 ) -> PyResultOf<Bound<'py, PyDict>> {
+    if let Some(f) = on_update.filter(|f| !f.is_callable()) {
+        return Err(pyo3::exceptions::PyTypeError::new_err(format!(
+            "on_update: need a callable, got {}",
+            f.get_type().name()?
+        ))
+        .into());
+    }
+    let on_update = || on_update.map(|f| f.clone().unbind());
     let model = AnyModel::from_object(model)?;
     let settings: ControllerSettings = settings_from(settings, "controller settings")?;
     let mut world = PyWorld::new(world)?;
@@ -474,7 +527,7 @@ pub fn run_controller<'py>(
         let b = h.get().inner.clone();
         check_belief_dim(&model, b.dim())?;
         let f = HistogramFilter::new(tracking(&model, static_world)?, b.grid().clone())?;
-        let r = run_with(py, &model, &f, b, &mut world, settings, seed)?;
+        let r = run_with(py, &model, &f, b, &mut world, settings, seed, on_update())?;
         out.set_item("belief", HistogramBelief { inner: r.belief })?;
         out.set_item("termination", to_python(py, &r.termination)?)?;
         out.set_item("updates", r.updates)?;
@@ -486,7 +539,7 @@ pub fn run_controller<'py>(
         check_belief_dim(&model, b.dim())?;
         let fs: ParticleFilterSettings = settings_from(filter, "particle filter settings")?;
         let f = ParticleFilter::new(tracking(&model, static_world)?, fs)?;
-        let r = run_with(py, &model, &f, b, &mut world, settings, seed)?;
+        let r = run_with(py, &model, &f, b, &mut world, settings, seed, on_update())?;
         out.set_item("belief", ParticleBelief { inner: r.belief })?;
         out.set_item("termination", to_python(py, &r.termination)?)?;
         out.set_item("updates", r.updates)?;
