@@ -22,6 +22,8 @@ use slag_core::model::StateLayout;
 mod errors;
 #[path = "filters/grid_4d.rs"]
 mod grid_4d;
+#[path = "filters/negligible.rs"]
+mod negligible;
 #[path = "filters/particle.rs"]
 mod particle;
 #[path = "filters/process.rs"]

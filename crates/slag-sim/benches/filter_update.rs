@@ -2,8 +2,10 @@
 //! paper's 20 000-bin grid and on the default 44 000-bin grid: the batch
 //! log-likelihood alone (the grid's fast path) and one whole
 //! `HistogramFilter::update` (no push: the process update is skipped), for
-//! an easy and a hard scene. Each iteration is a scan as the first after a
-//! push (the offset memory is forgotten before it).
+//! an easy and a hard scene; and that update skipping negligible cells
+//! (`filter.skip_below`) on the belief after 20 scans from the start pose,
+//! as a trial's filter meets it between pushes. Each iteration is a scan
+//! as the first after a push (the offset memory is forgotten before it).
 //!
 //! ```sh
 //! cargo bench -p slag-sim --bench filter_update
@@ -13,6 +15,7 @@
 use criterion::{BatchSize, Criterion, criterion_group, criterion_main};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, Normal};
 use slag_core::belief::{BayesFilter, HistogramBelief, HistogramFilter, TrackingModel, Transition};
 use slag_sim::robot::{BoxTracking, fit_front_line};
 use slag_sim::{Contingency, PhysicsWorld, ScenarioConfig, sample_scene};
@@ -88,6 +91,43 @@ fn bench(c: &mut Criterion) {
                 },
                 |mut belief| {
                     s.filter
+                        .update(&mut belief, &transition, &s.z)
+                        .map(|_| belief)
+                        .expect("update")
+                },
+                BatchSize::SmallInput,
+            )
+        });
+        // The same update skipping negligible cells (`filter.skip_below`,
+        // default 1e-250) on the belief after 20 scans from the start
+        // pose, as a trial's filter meets it between pushes.
+        let skipping = s
+            .filter
+            .clone()
+            .skip_negligible(config.filter.skip_below)
+            .expect("skip_below");
+        let mut concentrated = prior.clone();
+        let mut rng = ChaCha8Rng::seed_from_u64(7);
+        let noise = Normal::new(0.0, 0.01).expect("σ");
+        for _ in 0..20 {
+            let z: Vec<f64> = s.z.iter().map(|r| r + noise.sample(&mut rng)).collect();
+            skipping
+                .update(&mut concentrated, &transition, &z)
+                .expect("update");
+        }
+        let log_p = concentrated.log_probabilities();
+        let floor =
+            log_p.iter().cloned().fold(f64::NEG_INFINITY, f64::max) + config.filter.skip_below.ln();
+        let skipped = log_p.iter().filter(|&&l| l < floor).count();
+        println!("{name} {cells} cells after 20 scans: {skipped} negligible");
+        group.bench_function(format!("update_{name}_{cells}_cells_after_20_scans"), |b| {
+            b.iter_batched(
+                || {
+                    skipping.model().forget_offsets();
+                    concentrated.clone()
+                },
+                |mut belief| {
+                    skipping
                         .update(&mut belief, &transition, &s.z)
                         .map(|_| belief)
                         .expect("update")

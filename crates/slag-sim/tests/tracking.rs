@@ -231,6 +231,73 @@ fn fast_grid_path_matches_for(
     Ok(scans)
 }
 
+/// The grid batch of selected cells alone (as a filter skipping
+/// negligible cells asks it) is the whole batch's on those cells, with the
+/// offset memory of the unselected ones forgotten: on a third scan, a
+/// cell skipped on the second scores as if it had seen the third alone,
+/// and a cell never skipped as if it had seen all three (checked against
+/// models fed those scans).
+#[test]
+fn a_selected_grid_batch_is_the_whole_batch_on_the_selected_cells() -> Result<(), SimError> {
+    let config = ScenarioConfig::default();
+    let grid = Arc::new(config.filter.grid.to_grid()?);
+    let mut rng = ChaCha8Rng::seed_from_u64(5);
+    let scene = sample_scene(&config, Contingency::Hard, &mut rng)?;
+    let world = PhysicsWorld::new(&config, &scene)?;
+    let line = true_line(&config, &scene);
+    let fresh = || BoxTracking::new(&config, line);
+    let states = HistogramFilter::new(fresh()?, grid.clone())?
+        .centres()
+        .to_vec();
+    let tip = tip_of(&world);
+    let scans: Vec<Vec<f64>> = (0..3).map(|_| world.scan(&mut rng).ranges).collect();
+    let n = grid.cell_count();
+    // Every third `(s, dx)` pair and a block of orientations unselected:
+    // some `(dθ, dy)` have no selected cell, others a few.
+    let selected: Vec<bool> = (0..n)
+        .map(|c| {
+            let (l, pair) = (c % 11, c / 110);
+            !(pair % 3 == 0 || l < 4)
+        })
+        .collect();
+    let batch = |model: &BoxTracking, z: &[f64], pick: Option<&[bool]>| {
+        let mut out = vec![f64::NAN; n];
+        match pick {
+            None => model.log_likelihood_batch(&tip, &states, z, &mut out),
+            Some(pick) => model.log_likelihood_batch_selected(&tip, &states, z, pick, &mut out),
+        }
+        .map(|()| out)
+    };
+    let model = fresh()?;
+    batch(&model, &scans[0], None)?;
+    let second = batch(&model, &scans[1], Some(&selected))?;
+    let third = batch(&model, &scans[2], None)?;
+    // The references: every scan whole, and the third scan alone.
+    let all = fresh()?;
+    batch(&all, &scans[0], None)?;
+    let all_second = batch(&all, &scans[1], None)?;
+    let all_third = batch(&all, &scans[2], None)?;
+    let alone = batch(&fresh()?, &scans[2], None)?;
+    let mut differ = 0;
+    for c in 0..n {
+        if selected[c] {
+            assert_eq!(second[c], all_second[c], "cell {c} on the second scan");
+            assert_eq!(third[c], all_third[c], "cell {c} on the third scan");
+        } else {
+            assert!(second[c].is_nan(), "cell {c} was written though unselected");
+            assert_eq!(third[c], alone[c], "cell {c}: its memory was not forgotten");
+            differ += usize::from(all_third[c] != alone[c]);
+        }
+    }
+    // The memory matters for the skipped cells (else the test shows
+    // nothing).
+    assert!(
+        differ > n / 10,
+        "only {differ} skipped cells depend on the memory"
+    );
+    Ok(())
+}
+
 /// The cell of the grid that holds `w`.
 fn cell_of(grid: &Grid, w: &[f64; 4]) -> Vec<usize> {
     (0..4)

@@ -73,6 +73,24 @@ pub trait TrackingModel {
         Ok(())
     }
 
+    /// [`TrackingModel::log_likelihood_batch`] where only the states with
+    /// `selected[i]` are needed: a filter skipping negligible cells (see
+    /// [`HistogramFilter::skip_negligible`](crate::belief::HistogramFilter::skip_negligible))
+    /// calls this and overwrites `out[i]` of the others, so a model may
+    /// leave them as they are. `selected.len() == out.len()`. Override when
+    /// skipping states saves time; the default evaluates the whole batch.
+    fn log_likelihood_batch_selected(
+        &self,
+        known: &[f64],
+        states: &[f64],
+        z: &[f64],
+        selected: &[bool],
+        out: &mut [f64],
+    ) -> Result<()> {
+        let _ = selected;
+        self.log_likelihood_batch(known, states, z, out)
+    }
+
     /// Moves the uncertain state `uncertain` by the action in `transition`,
     /// writing the result into `out`. Returns `false` (and leaves `out`
     /// untouched) when the world is static under this action, so filters can

@@ -388,7 +388,7 @@ impl Default for RansacConfig {
 }
 
 /// The robot's tracking settings (`[filter]` in TOML).
-#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct FilterConfig {
     /// The histogram grid.
@@ -421,6 +421,30 @@ pub struct FilterConfig {
     /// 72–143 48 / 72 against the defaults' 45 / 72 (97 / 144 each; 13
     /// failures of 10 cm or more against 15).
     pub pressed_prior: f64,
+    /// Cells whose probability is below this fraction, in `[0, 1)`, of the
+    /// most probable cell's are not evaluated by a scan: they take the
+    /// scan's least log-likelihood
+    /// (`slag_core::belief::HistogramFilter::skip_negligible`). Default
+    /// `1e-250` (choice): below the 1e-200 floor a push lifts every cell
+    /// to, so every cell is evaluated on the first scan after each push
+    /// and only those the scans since have refuted further are skipped.
+    /// `0` evaluates every cell.
+    pub skip_below: f64,
+}
+
+impl Default for FilterConfig {
+    fn default() -> Self {
+        Self {
+            grid: FilterGridConfig::default(),
+            beam: BeamConfig::default(),
+            nominal_width_m: None,
+            nominal_depth_m: None,
+            process_noise: ProcessNoiseConfig::default(),
+            ransac: RansacConfig::default(),
+            pressed_prior: 0.0,
+            skip_below: 1e-250,
+        }
+    }
 }
 
 impl FilterConfig {
@@ -495,6 +519,14 @@ impl FilterConfig {
             return Err(SimError::invalid_config(
                 "filter.pressed_prior",
                 format!("must lie in [0, 1), got {pressed}"),
+            ));
+        }
+
+        let skip = self.skip_below;
+        if !(0.0..1.0).contains(&skip) {
+            return Err(SimError::invalid_config(
+                "filter.skip_below",
+                format!("must lie in [0, 1), got {skip}"),
             ));
         }
 

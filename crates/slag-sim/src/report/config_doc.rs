@@ -257,6 +257,10 @@ const DOCS: &[(&str, &str)] = &[
         "The prior probability, in `[0, 1)`, that the occluder is pressed against the target (`dx = dy = dθ = 0`: its front-right corner on the target's front-left one, aligned), spread evenly over `s` on top of a uniform belief (`robot::initial_belief`): the prior of a robot that expects either contingency. Under the uniform prior a scan of one flat face is best explained by an occluder out of view (every configuration the scan does not see stays possible there), so the belief over `s` leaves the corners a pressed pair allows for those that put the seam out of view. Default `0.0` (the paper: uniform). Measured with the SQP at 60 iterations (the defaults then), on hard seeds 0–71 against the defaults' 52 / 72: `0.5` gives 42 / 72; with `beam.flush_probability = 0.9` 45 / 72; with that and `beam.occluder_faces_at_centre` 49 / 72, and on seeds 72–143 48 / 72 against the defaults' 45 / 72 (97 / 144 each; 13 failures of 10 cm or more against 15).",
     ),
     (
+        "scenario.filter.skip_below",
+        "Cells whose probability is below this fraction, in `[0, 1)`, of the most probable cell's are not evaluated by a scan: they take the scan's least log-likelihood, so they stay negligible (an approximation; the time saved is the share of cells skipped). Default `1e-250` (choice): below the `1e-200` floor a push lifts every cell to, so every cell is evaluated on the first scan after each push and only the cells the scans since have refuted further are skipped. `0` evaluates every cell.",
+    ),
+    (
         "scenario.filter.process_noise.s_m",
         "Along `s` (m). Default `0.0`: the target is assumed not pushed.",
     ),

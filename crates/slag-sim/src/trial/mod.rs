@@ -196,8 +196,11 @@ pub fn run_trial_observed(
     let summary = loop {
         let geometry = BeliefGeometry { line };
         let tracking = BoxTracking::new(scenario, line)?;
-        let filter =
-            TimedFilter::new(HistogramFilter::new(tracking, grid.clone()).map_err(SimError::from)?);
+        let filter = TimedFilter::new(
+            HistogramFilter::new(tracking, grid.clone())
+                .and_then(|f| f.skip_negligible(scenario.filter.skip_below))
+                .map_err(SimError::from)?,
+        );
         let mut belief = initial_belief(scenario, grid.clone())?;
         let known = world.known_state();
         filter

@@ -40,6 +40,10 @@ use crate::error::{Error, Result, check_finite, check_len};
 ///   log-likelihood is an [`Error::NonFinite`]; `−∞` (impossible) is
 ///   allowed, but not for every cell ([`Error::DegenerateBelief`]). On
 ///   error in this step the belief is left as it was before it.
+///   With [`HistogramFilter::skip_negligible`], only the cells within a
+///   factor of the most probable cell's probability are evaluated (through
+///   [`TrackingModel::log_likelihood_batch_selected`]); the others take
+///   the least log-likelihood evaluated, so they stay negligible.
 ///
 /// Both steps reuse scratch buffers held by the filter, so
 /// updates after the first allocate nothing proportional to the grid.
@@ -80,6 +84,9 @@ pub struct HistogramFilter<M> {
     grid: Arc<Grid>,
     /// Every cell centre, row-major, in flat-index order.
     centres: Vec<f64>,
+    /// Cells below this fraction of the most probable cell's probability
+    /// are not evaluated by a measurement update (0: every cell is).
+    negligible: f64,
     scratch: Mutex<Scratch>,
 }
 
@@ -94,6 +101,8 @@ struct Scratch {
     splat: SplatScratch,
     /// Log-likelihood of every cell.
     ll: Vec<f64>,
+    /// Which cells a measurement update evaluates.
+    selected: Vec<bool>,
     /// The process noise the kernels were built for.
     noise: Option<(Vec<f64>, Vec<BlurKernel>)>,
 }
@@ -104,6 +113,7 @@ impl<M: Clone> Clone for HistogramFilter<M> {
             model: self.model.clone(),
             grid: self.grid.clone(),
             centres: self.centres.clone(),
+            negligible: self.negligible,
             scratch: Mutex::default(),
         }
     }
@@ -123,8 +133,42 @@ impl<M: TrackingModel> HistogramFilter<M> {
             model,
             grid,
             centres,
+            negligible: 0.0,
             scratch: Mutex::default(),
         })
+    }
+
+    /// Skips negligible cells in measurement updates: a cell whose
+    /// probability is below `relative` times the most probable cell's is
+    /// not evaluated, and takes the least log-likelihood among the cells
+    /// that are (so it stays at least as far below them as it was). `0`
+    /// (the default) evaluates every cell; `relative` must be in `[0, 1)`.
+    ///
+    /// A process update lifts every cell to
+    /// [`PROCESS_RELATIVE_FLOOR`](crate::belief::PROCESS_RELATIVE_FLOOR)
+    /// (1e-200) of the most probable one. With `relative` below that, each
+    /// cell is evaluated on the first measurement after every process
+    /// update, and only cells the measurements since have refuted further
+    /// are skipped: a wrongly discounted cell can still recover after the
+    /// next motion. It is an approximation all the same: a skipped cell
+    /// that the exact update would let climb back is held down until then.
+    /// The time saved is the share of cells skipped, if the model's
+    /// [`TrackingModel::log_likelihood_batch_selected`] skips them.
+    pub fn skip_negligible(mut self, relative: f64) -> Result<Self> {
+        if !(0.0..1.0).contains(&relative) {
+            return Err(Error::invalid(
+                "histogram filter negligible (a probability relative to the most probable cell's)",
+                format!("need a value in [0, 1), got {relative}"),
+            ));
+        }
+        self.negligible = relative;
+        Ok(self)
+    }
+
+    /// The fraction of the most probable cell's probability below which a
+    /// measurement update skips a cell (0: none is skipped).
+    pub fn negligible(&self) -> f64 {
+        self.negligible
     }
 
     /// The tracking model.
@@ -274,14 +318,81 @@ impl<M: TrackingModel> HistogramFilter<M> {
         s: &mut Scratch,
     ) -> Result<()> {
         s.ll.resize(self.grid.cell_count(), 0.0);
-        self.model
-            .log_likelihood_batch(known, &self.centres, z, &mut s.ll)?;
+        if !self.evaluate_selected(belief, known, z, s)? {
+            self.model
+                .log_likelihood_batch(known, &self.centres, z, &mut s.ll)?;
+        }
         add_and_normalise(
             &mut belief.log_p,
             &s.ll,
             &mut belief.p,
             "histogram measurement update",
         )
+    }
+
+    /// With negligible cells to skip, writes `s.ll` evaluating only the
+    /// others (the skipped take the least finite log-likelihood evaluated;
+    /// if there is none, the skipped are evaluated too) and returns `true`;
+    /// returns `false` when nothing is to be skipped.
+    fn evaluate_selected(
+        &self,
+        belief: &HistogramBelief,
+        known: &[f64],
+        z: &[f64],
+        s: &mut Scratch,
+    ) -> Result<bool> {
+        if self.negligible <= 0.0 {
+            return Ok(false);
+        }
+        let max = belief
+            .log_p
+            .iter()
+            .fold(f64::NEG_INFINITY, |m, &l| m.max(l));
+        let cut = max + self.negligible.ln();
+        s.selected.clear();
+        s.selected.extend(belief.log_p.iter().map(|&l| l >= cut));
+        if s.selected.iter().all(|&keep| keep) {
+            return Ok(false);
+        }
+        self.model.log_likelihood_batch_selected(
+            known,
+            &self.centres,
+            z,
+            &s.selected,
+            &mut s.ll,
+        )?;
+        let least =
+            s.ll.iter()
+                .zip(&s.selected)
+                .filter(|(l, keep)| **keep && l.is_finite())
+                .fold(f64::INFINITY, |m, (&l, _)| m.min(l));
+        if least == f64::INFINITY {
+            // Every evaluated cell is impossible (or its log-likelihood is
+            // an error, which normalising reports): evaluate the rest too,
+            // each cell once, as the exact update would.
+            let evaluated = std::mem::take(&mut s.ll);
+            s.selected.iter_mut().for_each(|keep| *keep = !*keep);
+            s.ll = evaluated.clone();
+            self.model.log_likelihood_batch_selected(
+                known,
+                &self.centres,
+                z,
+                &s.selected,
+                &mut s.ll,
+            )?;
+            for ((l, &rest), e) in s.ll.iter_mut().zip(&s.selected).zip(evaluated) {
+                if !rest {
+                    *l = e;
+                }
+            }
+            return Ok(true);
+        }
+        for (l, &keep) in s.ll.iter_mut().zip(&s.selected) {
+            if !keep {
+                *l = least;
+            }
+        }
+        Ok(true)
     }
 
     /// Runs `f` with the filter's scratch buffers (or fresh ones if another

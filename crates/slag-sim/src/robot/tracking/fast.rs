@@ -1016,7 +1016,11 @@ impl Occluders {
 /// `out` (flat-index order; `out.len()` must be the cell count). With
 /// `memory` (and an offset prior in `faces`), each cell's offset factor is
 /// the predictive one given the scans `memory` holds, and this scan is
-/// added to it (`memory` is indexed by [`GridLayout::slot`]).
+/// added to it (`memory` is indexed by [`GridLayout::slot`]). With
+/// `selected` (one per cell), only the selected cells are written, and the
+/// memory of the others is forgotten: an orientation and depth `(dθ, dy)`
+/// none of whose cells is selected is skipped whole.
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn log_likelihoods(
     layout: &GridLayout,
     faces: &BoxFaces,
@@ -1024,7 +1028,9 @@ pub(crate) fn log_likelihoods(
     rays: &Rays<'_>,
     out: &mut [f64],
     mut memory: Option<&mut OffsetMemory>,
+    selected: Option<&[bool]>,
 ) {
+    let is_selected = |cell: usize| selected.is_none_or(|s| s.get(cell).copied().unwrap_or(true));
     if let Some(m) = memory.as_deref_mut() {
         m.ensure(out.len());
     }
@@ -1076,9 +1082,24 @@ pub(crate) fn log_likelihoods(
             .occluder_frames(dtheta)
             .map(|frame| OccluderFace::new(frame, hit_var, layout.u_step, rays));
         for (k, &dy) in layout.dy.iter().enumerate() {
-            occ.begin();
             // This `(dθ, dy)`'s first slot (see `GridLayout::slot`).
             let mut slot = (l * n_dy + k) * layout.pair_rank.len();
+            let cell_of = |i: usize, j: usize| ((i * n_dx + j) * n_dy + k) * n_th + l;
+            if selected.is_some()
+                && !layout
+                    .pairs
+                    .iter()
+                    .flatten()
+                    .any(|&(i, j)| is_selected(cell_of(i, j)))
+            {
+                if let Some(mem) = memory.as_deref_mut() {
+                    for s in slot..slot + layout.pair_rank.len() {
+                        mem.forget_slot(s);
+                    }
+                }
+                continue;
+            }
+            occ.begin();
             for (m, &u) in layout.u.iter().enumerate() {
                 let corner = faces.occluder_corner(u, dy);
                 for (f, face) in occ_faces.iter().enumerate() {
@@ -1103,7 +1124,14 @@ pub(crate) fn log_likelihoods(
                     _ => 0.0,
                 };
                 for &(i, j) in pairs {
-                    let cell = ((i * n_dx + j) * n_dy + k) * n_th + l;
+                    let cell = cell_of(i, j);
+                    if !is_selected(cell) {
+                        if let Some(mem) = memory.as_deref_mut() {
+                            mem.forget_slot(slot);
+                        }
+                        slot += 1;
+                        continue;
+                    }
                     let mut delta = OffsetSums::default();
                     let paired = occ.both(&target, i, m, offset, &mut delta);
                     let corrected = delta != OffsetSums::default();

@@ -268,6 +268,44 @@ impl BoxTracking {
         ))
     }
 
+    /// The grid's fast path on exactly its cell centres (only the
+    /// `selected` cells, if given); any other batch state by state.
+    fn grid_batch(
+        &self,
+        known: &[f64],
+        states: &[f64],
+        z: &[f64],
+        selected: Option<&[bool]>,
+        out: &mut [f64],
+    ) -> Result<()> {
+        if !self.is_grid(states) {
+            return self.log_likelihood_batch_generic(known, states, z, out);
+        }
+        let tip = self.check_known(known)?;
+        let readings = self.readings(z)?;
+        // (The grid's centres are finite.)
+        check_len(
+            "batch of uncertain states (4 values per output)",
+            out.len() * UNCERTAIN_DIM,
+            states.len(),
+        )?;
+        let rays = self.rays(&tip, &readings);
+        let mut memory = self.offsets.as_ref().map(SharedOffsetMemory::lock);
+        fast::log_likelihoods(
+            &self.layout,
+            &self.faces,
+            self.beam.hit_var,
+            &rays,
+            out,
+            memory.as_deref_mut(),
+            selected,
+        );
+        if self.exponent != 1.0 {
+            out.iter_mut().for_each(|o| *o *= self.exponent);
+        }
+        Ok(())
+    }
+
     /// [`TrackingModel::log_likelihood_batch`] evaluated state by state,
     /// never by the grid's fast path (the reference the fast path is tested
     /// against).
@@ -383,31 +421,31 @@ impl TrackingModel for BoxTracking {
         z: &[f64],
         out: &mut [f64],
     ) -> Result<()> {
-        if !self.is_grid(states) {
-            return self.log_likelihood_batch_generic(known, states, z, out);
-        }
-        let tip = self.check_known(known)?;
-        let readings = self.readings(z)?;
-        // (The grid's centres are finite.)
+        self.grid_batch(known, states, z, None, out)
+    }
+
+    /// On exactly the grid's cell centres, the fast path evaluates the
+    /// selected cells alone (an occluder orientation and depth none of them
+    /// holds is skipped), and forgets the offset memory of the others: a
+    /// skipped cell's occluder evidence restarts when it is evaluated
+    /// again. (Keeping the memory of the scans it was evaluated on instead
+    /// was measured on hard seeds 0–287: 171 successes and 37 failures of
+    /// 10 cm or more, against 175 and 34.) Any other batch is evaluated
+    /// whole.
+    fn log_likelihood_batch_selected(
+        &self,
+        known: &[f64],
+        states: &[f64],
+        z: &[f64],
+        selected: &[bool],
+        out: &mut [f64],
+    ) -> Result<()> {
         check_len(
-            "batch of uncertain states (4 values per output)",
-            out.len() * UNCERTAIN_DIM,
-            states.len(),
+            "selected states (one per output)",
+            out.len(),
+            selected.len(),
         )?;
-        let rays = self.rays(&tip, &readings);
-        let mut memory = self.offsets.as_ref().map(SharedOffsetMemory::lock);
-        fast::log_likelihoods(
-            &self.layout,
-            &self.faces,
-            self.beam.hit_var,
-            &rays,
-            out,
-            memory.as_deref_mut(),
-        );
-        if self.exponent != 1.0 {
-            out.iter_mut().for_each(|o| *o *= self.exponent);
-        }
-        Ok(())
+        self.grid_batch(known, states, z, Some(selected), out)
     }
 
     fn propagate(
