@@ -232,7 +232,8 @@ fn fast_grid_path_matches_for(
 }
 
 /// The grid batch of selected cells alone (as a filter skipping
-/// negligible cells asks it) is the whole batch's on those cells, with the
+/// negligible cells asks it) is the whole batch's on those cells (to
+/// rounding), with the
 /// offset memory of the unselected ones forgotten: on a third scan, a
 /// cell skipped on the second scores as if it had seen the third alone,
 /// and a cell never skipped as if it had seen all three (checked against
@@ -252,12 +253,14 @@ fn a_selected_grid_batch_is_the_whole_batch_on_the_selected_cells() -> Result<()
     let tip = tip_of(&world);
     let scans: Vec<Vec<f64>> = (0..3).map(|_| world.scan(&mut rng).ranges).collect();
     let n = grid.cell_count();
-    // Every third `(s, dx)` pair and a block of orientations unselected:
-    // some `(dθ, dy)` have no selected cell, others a few.
+    // A band of `s` bins with every third `(s, dx)` pair in it left out,
+    // at 7 of the 11 orientations: some `(dθ, dy)` have no selected cell,
+    // the others a narrow range of occluder positions with gaps.
     let selected: Vec<bool> = (0..n)
         .map(|c| {
             let (l, pair) = (c % 11, c / 110);
-            !(pair % 3 == 0 || l < 4)
+            let s_bin = pair / 10;
+            l >= 4 && (12..24).contains(&s_bin) && pair % 3 != 0
         })
         .collect();
     let batch = |model: &BoxTracking, z: &[f64], pick: Option<&[bool]>| {
@@ -278,11 +281,24 @@ fn a_selected_grid_batch_is_the_whole_batch_on_the_selected_cells() -> Result<()
     let all_second = batch(&all, &scans[1], None)?;
     let all_third = batch(&all, &scans[2], None)?;
     let alone = batch(&fresh()?, &scans[2], None)?;
+    // (Evaluating fewer positions changes where a Gaussian recurrence along
+    // them starts: rounding.)
+    let close = |a: f64, b: f64| (a - b).abs() <= 1e-12 * (1.0 + b.abs());
     let mut differ = 0;
     for c in 0..n {
         if selected[c] {
-            assert_eq!(second[c], all_second[c], "cell {c} on the second scan");
-            assert_eq!(third[c], all_third[c], "cell {c} on the third scan");
+            assert!(
+                close(second[c], all_second[c]),
+                "cell {c} on the second scan: {} against {}",
+                second[c],
+                all_second[c]
+            );
+            assert!(
+                close(third[c], all_third[c]),
+                "cell {c} on the third scan: {} against {}",
+                third[c],
+                all_third[c]
+            );
         } else {
             assert!(second[c].is_nan(), "cell {c} was written though unselected");
             assert_eq!(third[c], alone[c], "cell {c}: its memory was not forgotten");

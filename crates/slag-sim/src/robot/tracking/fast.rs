@@ -741,6 +741,9 @@ impl Occluders {
     /// `far`: the occluder's far side, if the reading can be its
     /// (`FarSide::reachable`).
     #[inline(never)]
+    /// Only the positions in `window` are evaluated (the others' state is
+    /// left as `begin` set it).
+    #[allow(clippy::too_many_arguments)]
     fn ray(
         &mut self,
         faces: &[OccluderFace; 2],
@@ -749,10 +752,15 @@ impl Occluders {
         even: bool,
         reading: &RayReading,
         offset: bool,
+        window: Span,
     ) {
         let spans = [
-            faces[0].positions(r, &self.affine[0], even),
-            faces[1].positions(r, &self.affine[1], even),
+            faces[0]
+                .positions(r, &self.affine[0], even)
+                .intersect(&window),
+            faces[1]
+                .positions(r, &self.affine[1], even)
+                .intersect(&window),
         ];
         // The positions whose far side meets the reading (its component is
         // the same at every one of them).
@@ -760,8 +768,14 @@ impl Occluders {
         let mut far_component = Component::NONE;
         if let Some(far) = far {
             let front = &faces[0].rays[r];
-            if front.visible && front.dt < 0.0 {
-                for (m, hit) in self.far_hit.iter_mut().enumerate() {
+            if front.visible && front.dt < 0.0 && !window.is_empty() {
+                for (m, hit) in self
+                    .far_hit
+                    .iter_mut()
+                    .enumerate()
+                    .take(window.hi + 1)
+                    .skip(window.lo)
+                {
                     *hit = match far.component(front, self.k[0][m], self.j[0][m], reading) {
                         Some(c) => {
                             far_span.add(m);
@@ -1077,7 +1091,44 @@ pub(crate) fn log_likelihoods(
                 .filter(|far| far.reachable(&rays.laser, d, reading))
         })
         .collect();
+    // Per `(dy, dθ)` (index `k·n_θ + l`), the positions holding a selected
+    // cell (every position without a selection).
+    let every = Span {
+        lo: 0,
+        hi: layout.u.len().saturating_sub(1),
+    };
+    let windows = selected.map(|sel| {
+        let mut position = vec![0; layout.pair_rank.len()];
+        for (m, pairs) in layout.pairs.iter().enumerate() {
+            for &(i, j) in pairs {
+                if let Some(p) = position.get_mut(i * n_dx + j) {
+                    *p = m;
+                }
+            }
+        }
+        let slices = n_dy * n_th;
+        let mut windows = vec![Span::EMPTY; slices];
+        for (c, _) in sel.iter().enumerate().filter(|(_, keep)| **keep) {
+            if let (Some(w), Some(&m)) = (windows.get_mut(c % slices), position.get(c / slices)) {
+                w.add(m);
+            }
+        }
+        windows
+    });
     for (l, &dtheta) in layout.dtheta.iter().enumerate() {
+        if windows
+            .as_ref()
+            .is_some_and(|w| (0..n_dy).all(|k| w[k * n_th + l].is_empty()))
+        {
+            // No selected cell at this orientation: forget its cells' memory.
+            if let Some(mem) = memory.as_deref_mut() {
+                let first = l * n_dy * layout.pair_rank.len();
+                for s in first..first + n_dy * layout.pair_rank.len() {
+                    mem.forget_slot(s);
+                }
+            }
+            continue;
+        }
         let occ_faces = faces
             .occluder_frames(dtheta)
             .map(|frame| OccluderFace::new(frame, hit_var, layout.u_step, rays));
@@ -1085,13 +1136,8 @@ pub(crate) fn log_likelihoods(
             // This `(dθ, dy)`'s first slot (see `GridLayout::slot`).
             let mut slot = (l * n_dy + k) * layout.pair_rank.len();
             let cell_of = |i: usize, j: usize| ((i * n_dx + j) * n_dy + k) * n_th + l;
-            if selected.is_some()
-                && !layout
-                    .pairs
-                    .iter()
-                    .flatten()
-                    .any(|&(i, j)| is_selected(cell_of(i, j)))
-            {
+            let window = windows.as_ref().map_or(every, |w| w[k * n_th + l]);
+            if window.is_empty() {
                 if let Some(mem) = memory.as_deref_mut() {
                     for s in slot..slot + layout.pair_rank.len() {
                         mem.forget_slot(s);
@@ -1112,7 +1158,7 @@ pub(crate) fn log_likelihoods(
                 occ.affine[f] = AffineAnchors::of(&occ.k[f], &occ.j[f]);
             }
             for (r, (reading, &far)) in rays.readings.iter().zip(&far_sides).enumerate() {
-                occ.ray(&occ_faces, far, r, even, reading, prior.is_some());
+                occ.ray(&occ_faces, far, r, even, reading, prior.is_some(), window);
             }
             let offset = prior.map(|_| (&occ_faces[0], rays));
             let flush = prior.and_then(|p| p.flush_offset(dy, dtheta));
