@@ -73,6 +73,11 @@ def test_bad_toml_and_contingency():
     with pytest.raises(slag.ConfigError, match="contingency"):
         slag.run_trial(None, 0, contingency="medium")
     assert issubclass(slag.ConfigError, slag.SlagError)
+    # A configuration that is not a dict says what it got.
+    with pytest.raises(slag.ConfigError, match="must be a dict .* got str"):
+        slag.Config("planner.action_repeat = 2")
+    with pytest.raises(slag.ConfigError, match="got list"):
+        slag.Config().patched([1, 2])
 
 
 @pytest.fixture(scope="module")

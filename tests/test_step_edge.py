@@ -139,6 +139,39 @@ def test_an_exception_in_on_update_stops_the_run_and_is_raised(prior):
         slag.run_controller(RUST, prior, StepEdgeWorld(0.093, seed=5), on_update=3)
 
 
+class CountingStepEdge(StepEdge):
+    """The Python step edge, counting its observation calls."""
+
+    def __init__(self):
+        self.calls = 0
+
+    def observe(self, x):
+        self.calls += 1
+        return super().observe(x)
+
+
+def test_a_histogram_run_can_skip_negligible_cells(prior):
+    exact, skipping = CountingStepEdge(), CountingStepEdge()
+    runs = [
+        slag.run_controller(model, prior, StepEdgeWorld(0.093, seed=5), seed=7, filter=f)
+        for model, f in ((exact, None), (skipping, {"skip_below": 1e-250}))
+    ]
+    for run in runs:
+        assert run["termination"] == "goal_reached"
+    # The same run: the skipped cells were negligible throughout.
+    assert runs[1]["updates"] == runs[0]["updates"]
+    np.testing.assert_allclose(runs[1]["known"], runs[0]["known"], atol=1e-12)
+    np.testing.assert_allclose(
+        runs[1]["belief"].probabilities, runs[0]["belief"].probabilities, atol=1e-12
+    )
+    # With fewer calls of the Python model (planning calls it too).
+    assert skipping.calls < exact.calls, (skipping.calls, exact.calls)
+    with pytest.raises(slag.ConfigError, match="skip_below"):
+        slag.run_controller(RUST, prior, StepEdgeWorld(0.093), filter={"skip_below": "x"})
+    with pytest.raises(slag.SlagError, match="negligible"):
+        slag.run_controller(RUST, prior, StepEdgeWorld(0.093), filter={"skip_below": 1.5})
+
+
 def test_particle_belief_controller_run():
     rng = np.random.default_rng(0)
     modes = rng.choice([-0.1, 0.1], size=300)

@@ -235,8 +235,16 @@ where
         Some(o) if o.is_none() => Ok(T::default()),
         Some(o) => {
             let value = to_json(o, "")?;
-            serde_json::from_value(value)
-                .map_err(|e| ConfigError::new_err(format!("invalid {what}: {e}")))
+            // (The path names the field a bad type or value is in.)
+            serde_path_to_error::deserialize(value).map_err(|e| {
+                let path = e.path().to_string();
+                let inner = e.into_inner();
+                if path == "." {
+                    ConfigError::new_err(format!("invalid {what}: {inner}"))
+                } else {
+                    ConfigError::new_err(format!("invalid {what}: {path}: {inner}"))
+                }
+            })
         }
     }
 }

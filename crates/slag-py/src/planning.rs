@@ -292,7 +292,10 @@ where
 ///     seed: the sampling stream's seed.
 ///     goal_radius, goal_probability: `r` and `ω` of `Θ`.
 ///     static_world: the uncertain part never moves (skip process updates).
-///     filter: a dict of particle-filter settings (particle beliefs).
+///     filter: a dict of particle-filter settings (particle beliefs), or
+///         `{"skip_below": r}` (histogram beliefs: a measurement update
+///         skips the cells below `r` of the most probable one's
+///         probability; default 0, every cell).
 ///
 /// Returns:
 ///     dict: the chosen solve (as `solve_dirtran`) plus `samples`,
@@ -319,7 +322,8 @@ pub fn create_plan<'py>(
     let plan = if let Ok(h) = belief.cast::<HistogramBelief>() {
         let b = &h.get().inner;
         check_belief_dim(&model, b.dim())?;
-        let f = HistogramFilter::new(tracking(&model, static_world)?, b.grid().clone())?;
+        let f = HistogramFilter::new(tracking(&model, static_world)?, b.grid().clone())?
+            .skip_negligible(histogram_settings(filter)?.skip_below)?;
         plan_with(
             py,
             &model,
@@ -354,6 +358,19 @@ pub fn create_plan<'py>(
         .into());
     };
     Ok(plan.to_dict(py, m, n)?)
+}
+
+/// The histogram filter's settings from Python (`filter=` with a
+/// histogram belief).
+#[derive(Debug, Default, serde::Deserialize)]
+#[serde(default, deny_unknown_fields)]
+struct HistogramSettings {
+    /// `HistogramFilter::skip_negligible`'s fraction (0: none).
+    skip_below: f64,
+}
+
+fn histogram_settings(filter: Option<&Bound<'_, PyAny>>) -> PyResultOf<HistogramSettings> {
+    Ok(settings_from(filter, "histogram filter settings")?)
 }
 
 /// Records plans and updates of a controller run, and calls the user's
@@ -477,7 +494,10 @@ where
 ///         `goal_probability`, `divergence`, `max_updates`, `planner`, ...).
 ///     seed: the planner's sampling stream.
 ///     static_world: the uncertain part never moves.
-///     filter: a dict of particle-filter settings (particle beliefs).
+///     filter: a dict of particle-filter settings (particle beliefs), or
+///         `{"skip_below": r}` (histogram beliefs: a measurement update
+///         skips the cells below `r` of the most probable one's
+///         probability; default 0, every cell).
 ///     on_update: called after each filter update with a dict (`update`,
 ///         its index in this run; `known`, `z`, `action`, `theta`, `mode`,
 ///         `plan`, `step`). A truthy return stops the run once the current
@@ -526,7 +546,8 @@ pub fn run_controller<'py>(
     let (recorder, d) = if let Ok(h) = belief.cast::<HistogramBelief>() {
         let b = h.get().inner.clone();
         check_belief_dim(&model, b.dim())?;
-        let f = HistogramFilter::new(tracking(&model, static_world)?, b.grid().clone())?;
+        let f = HistogramFilter::new(tracking(&model, static_world)?, b.grid().clone())?
+            .skip_negligible(histogram_settings(filter)?.skip_below)?;
         let r = run_with(py, &model, &f, b, &mut world, settings, seed, on_update())?;
         out.set_item("belief", HistogramBelief { inner: r.belief })?;
         out.set_item("termination", to_python(py, &r.termination)?)?;

@@ -60,7 +60,7 @@ impl Config {
             Some(p) => {
                 let table = to_toml(p, "")?;
                 if !table.is_table() {
-                    return Err(ConfigError::new_err("a configuration patch must be a dict").into());
+                    return Err(not_a_patch(p));
                 }
                 let text = toml::to_string(&table).map_err(|e| {
                     ConfigError::new_err(format!("cannot write the patch as TOML: {e}"))
@@ -118,7 +118,7 @@ impl Config {
             toml::Value::Table(p) => Ok(Self {
                 inner: self.inner.patched(p)?,
             }),
-            _ => Err(ConfigError::new_err("a configuration patch must be a dict").into()),
+            _ => Err(not_a_patch(patch)),
         }
     }
 
@@ -137,6 +137,18 @@ impl Config {
 }
 
 /// `config` as given to a function: a `Config`, a dict patch, or `None`.
+/// The error for a configuration argument that is not a dict patch.
+fn not_a_patch(given: &Bound<'_, PyAny>) -> Failure {
+    let kind = given
+        .get_type()
+        .name()
+        .map_or_else(|_| "?".to_string(), |n| n.to_string());
+    ConfigError::new_err(format!(
+        "a configuration patch must be a dict (or a slag.Config), got {kind}"
+    ))
+    .into()
+}
+
 fn config_arg(config: Option<&Bound<'_, PyAny>>) -> PyResultOf<TrialConfig> {
     match config {
         None => Ok(TrialConfig::default()),

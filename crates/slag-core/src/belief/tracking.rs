@@ -205,6 +205,33 @@ impl<D: Dynamics, O: Observation> TrackingModel for GaussianTracking<D, O> {
         Ok(-0.5 * whitened.norm_squared())
     }
 
+    /// The selected states alone, one [`TrackingModel::log_likelihood`]
+    /// each (the others' `out` is left as it is).
+    fn log_likelihood_batch_selected(
+        &self,
+        known: &[f64],
+        states: &[f64],
+        z: &[f64],
+        selected: &[bool],
+        out: &mut [f64],
+    ) -> Result<()> {
+        check_len(
+            "selected states (one per output)",
+            out.len(),
+            selected.len(),
+        )?;
+        let d = self.layout.uncertain;
+        for ((row, o), _) in states
+            .chunks_exact(d.max(1))
+            .zip(out.iter_mut())
+            .zip(selected)
+            .filter(|(_, keep)| **keep)
+        {
+            *o = self.log_likelihood(known, row, z)?;
+        }
+        Ok(())
+    }
+
     fn propagate(
         &self,
         transition: &Transition<'_>,

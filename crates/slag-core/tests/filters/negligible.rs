@@ -200,3 +200,32 @@ fn when_every_evaluated_cell_is_impossible_the_skipped_are_evaluated_once() {
     assert!(p[5..].iter().all(|&v| (v - 0.2).abs() < 1e-12), "{p:?}");
     assert_eq!(filter.model().counts().0, 10, "each cell evaluated once");
 }
+
+/// `GaussianTracking` (built from planning models) evaluates the selected
+/// states alone, to the whole batch's values.
+#[test]
+fn gaussian_tracking_evaluates_only_the_selected_states() {
+    let tracking = slag_core::domains::step_edge::tracking().unwrap();
+    let states: Vec<f64> = (0..50).map(|i| -0.25 + 0.01 * i as f64).collect();
+    let selected: Vec<bool> = (0..50).map(|i| i % 3 == 1).collect();
+    let (known, z) = ([-0.05], [0.45]);
+    let mut whole = vec![0.0; 50];
+    tracking
+        .log_likelihood_batch(&known, &states, &z, &mut whole)
+        .unwrap();
+    let mut some = vec![f64::NAN; 50];
+    tracking
+        .log_likelihood_batch_selected(&known, &states, &z, &selected, &mut some)
+        .unwrap();
+    for i in 0..50 {
+        if selected[i] {
+            assert_eq!(some[i], whole[i], "state {i}");
+        } else {
+            assert!(some[i].is_nan(), "state {i} was evaluated");
+        }
+    }
+    let err = tracking
+        .log_likelihood_batch_selected(&known, &states, &z, &selected[..10], &mut some)
+        .unwrap_err();
+    assert!(err.to_string().contains("selected"), "{err}");
+}
