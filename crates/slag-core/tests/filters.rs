@@ -101,6 +101,23 @@ fn brute_force_posterior(points: &[f64], observations: &[(f64, f64)]) -> Vec<f64
     w.iter().map(|v| v / total).collect()
 }
 
+/// Asserts that a histogram on [`edge_grid`] is the brute-force posterior
+/// at its cell centres (to 1e-9 per cell); returns that posterior.
+fn assert_brute_force_posterior(belief: &HistogramBelief, observations: &[(f64, f64)]) -> Vec<f64> {
+    let centres: Vec<f64> = (0..200)
+        .map(|i| -0.25 + (i as f64 + 0.5) * 0.0025)
+        .collect();
+    let truth = brute_force_posterior(&centres, observations);
+    let worst = belief
+        .probabilities()
+        .iter()
+        .zip(&truth)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max);
+    assert!(worst < 1e-9, "max |p − p_true| = {worst:e}");
+    truth
+}
+
 /// Runs `filter` over the observation sequence (the sensor moves between
 /// measurements; the world is static).
 fn run_edge<F: BayesFilter>(filter: &F, belief: &mut F::Belief, observations: &[(f64, f64)]) {

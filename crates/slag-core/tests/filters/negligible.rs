@@ -87,17 +87,7 @@ fn skipping_negligible_cells_still_gives_the_brute_force_posterior() {
         "{skipped} skipped, {evaluated} evaluated"
     );
 
-    let centres: Vec<f64> = (0..200)
-        .map(|i| -0.25 + (i as f64 + 0.5) * 0.0025)
-        .collect();
-    let truth = brute_force_posterior(&centres, &observations);
-    let worst = belief
-        .probabilities()
-        .iter()
-        .zip(&truth)
-        .map(|(a, b)| (a - b).abs())
-        .fold(0.0, f64::max);
-    assert!(worst < 1e-9, "max |p − p_true| = {worst:e}");
+    let truth = assert_brute_force_posterior(&belief, &observations);
     // The skipped cells stay negligible: every cell the truth puts below
     // 1e-250 of its mode is below 1e-200 of the filter's.
     let (log_p, t_max) = (

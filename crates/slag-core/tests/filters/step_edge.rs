@@ -11,17 +11,7 @@ fn histogram_matches_brute_force_bayes_on_the_step_edge() {
     let observations = edge_observations();
     run_edge(&filter, &mut belief, &observations);
 
-    let centres: Vec<f64> = (0..200)
-        .map(|i| -0.25 + (i as f64 + 0.5) * 0.0025)
-        .collect();
-    let truth = brute_force_posterior(&centres, &observations);
-    let worst = belief
-        .probabilities()
-        .iter()
-        .zip(&truth)
-        .map(|(a, b)| (a - b).abs())
-        .fold(0.0, f64::max);
-    assert!(worst < 1e-9, "max |p − p_true| = {worst:e}");
+    assert_brute_force_posterior(&belief, &observations);
     // The posterior found the edge.
     assert!(
         (belief.mode()[0] - TRUE_EDGE).abs() < 0.005,
