@@ -739,10 +739,9 @@ impl Occluders {
     /// Evaluates both faces on ray `r` at every position and records the
     /// positions reached.
     /// `far`: the occluder's far side, if the reading can be its
-    /// (`FarSide::reachable`).
+    /// (`FarSide::reachable`). Only the positions in `window` are evaluated
+    /// (the others' state is left as `begin` set it).
     #[inline(never)]
-    /// Only the positions in `window` are evaluated (the others' state is
-    /// left as `begin` set it).
     #[allow(clippy::too_many_arguments)]
     fn ray(
         &mut self,
@@ -1026,6 +1025,13 @@ impl Occluders {
     }
 }
 
+/// Forgets the offset memory of `slots` (of skipped cells), if there is one.
+fn forget(memory: Option<&mut OffsetMemory>, slots: std::ops::Range<usize>) {
+    if let Some(mem) = memory {
+        slots.for_each(|s| mem.forget_slot(s));
+    }
+}
+
 /// Writes the log-likelihood of every cell centre of `layout`'s grid into
 /// `out` (flat-index order; `out.len()` must be the cell count). With
 /// `memory` (and an offset prior in `faces`), each cell's offset factor is
@@ -1033,7 +1039,9 @@ impl Occluders {
 /// added to it (`memory` is indexed by [`GridLayout::slot`]). With
 /// `selected` (one per cell), only the selected cells are written, and the
 /// memory of the others is forgotten: an orientation and depth `(dθ, dy)`
-/// none of whose cells is selected is skipped whole.
+/// none of whose cells is selected is skipped whole, and in the others only
+/// the occluder positions from the first to the last holding a selected
+/// cell are evaluated.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn log_likelihoods(
     layout: &GridLayout,
@@ -1121,12 +1129,11 @@ pub(crate) fn log_likelihoods(
             .is_some_and(|w| (0..n_dy).all(|k| w[k * n_th + l].is_empty()))
         {
             // No selected cell at this orientation: forget its cells' memory.
-            if let Some(mem) = memory.as_deref_mut() {
-                let first = l * n_dy * layout.pair_rank.len();
-                for s in first..first + n_dy * layout.pair_rank.len() {
-                    mem.forget_slot(s);
-                }
-            }
+            let first = l * n_dy * layout.pair_rank.len();
+            forget(
+                memory.as_deref_mut(),
+                first..first + n_dy * layout.pair_rank.len(),
+            );
             continue;
         }
         let occ_faces = faces
@@ -1138,11 +1145,7 @@ pub(crate) fn log_likelihoods(
             let cell_of = |i: usize, j: usize| ((i * n_dx + j) * n_dy + k) * n_th + l;
             let window = windows.as_ref().map_or(every, |w| w[k * n_th + l]);
             if window.is_empty() {
-                if let Some(mem) = memory.as_deref_mut() {
-                    for s in slot..slot + layout.pair_rank.len() {
-                        mem.forget_slot(s);
-                    }
-                }
+                forget(memory.as_deref_mut(), slot..slot + layout.pair_rank.len());
                 continue;
             }
             occ.begin();
@@ -1172,9 +1175,7 @@ pub(crate) fn log_likelihoods(
                 for &(i, j) in pairs {
                     let cell = cell_of(i, j);
                     if !is_selected(cell) {
-                        if let Some(mem) = memory.as_deref_mut() {
-                            mem.forget_slot(slot);
-                        }
+                        forget(memory.as_deref_mut(), slot..slot + 1);
                         slot += 1;
                         continue;
                     }
