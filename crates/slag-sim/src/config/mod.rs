@@ -79,9 +79,7 @@ impl ScenarioConfig {
 
     /// The configuration as TOML text (every field written out).
     pub fn to_toml_string(&self) -> Result<String, SimError> {
-        toml::to_string(self).map_err(|e| SimError::Parse {
-            reason: e.to_string(),
-        })
+        toml_text(self)
     }
 
     /// Checks every field, then that no admissible placement of either
@@ -104,6 +102,39 @@ impl ScenarioConfig {
     /// The physics step: `control.dt_s / physics.substeps` (s).
     pub fn physics_dt_s(&self) -> f64 {
         self.control.dt_s / self.physics.substeps as f64
+    }
+}
+
+/// `value` as TOML, with each float that the `toml` crate writes as a long
+/// decimal (`1e-250` as 250 digits) written in exponent form instead.
+pub(crate) fn toml_text<T: Serialize>(value: &T) -> Result<String, SimError> {
+    let text = toml::to_string(value).map_err(|e| SimError::Parse {
+        reason: e.to_string(),
+    })?;
+    let mut out = String::with_capacity(text.len());
+    for line in text.lines() {
+        out.push_str(&shorten_float(line));
+        out.push('\n');
+    }
+    Ok(out)
+}
+
+/// `key = 0.000…1` as `key = 1e-…` when that is shorter and reads back as
+/// the same number; any other line as it is.
+fn shorten_float(line: &str) -> std::borrow::Cow<'_, str> {
+    let Some((key, value)) = line.split_once(" = ") else {
+        return line.into();
+    };
+    match value.parse::<f64>() {
+        Ok(v) if value.len() > 16 => {
+            let short = format!("{v:e}");
+            if short.len() < value.len() && short.parse::<f64>() == Ok(v) {
+                format!("{key} = {short}").into()
+            } else {
+                line.into()
+            }
+        }
+        _ => line.into(),
     }
 }
 

@@ -730,5 +730,12 @@ mod tests {
                 );
             }
         }
+        // Tiny floats are written in exponent form (the `toml` crate alone
+        // writes 1e-250 as 250 digits), and still read back exactly.
+        assert!(text.contains("\nskip_below = 1e-250\n"), "{text}");
+        assert!(
+            lines.iter().all(|l| l.starts_with('#') || l.len() < 120),
+            "a long value line"
+        );
     }
 }

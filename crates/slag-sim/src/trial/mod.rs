@@ -88,9 +88,7 @@ impl TrialConfig {
 
     /// The configuration as TOML.
     pub fn to_toml_string(&self) -> Result<String, SimError> {
-        toml::to_string(self).map_err(|e| SimError::Parse {
-            reason: e.to_string(),
-        })
+        crate::config::toml_text(self)
     }
 
     /// Checks every field, naming the first bad one by its path in the
