@@ -190,6 +190,24 @@ fn target_guard_probability_is_validated() {
 }
 
 #[test]
+fn skip_below_is_validated() {
+    use slag_sim::trial::TrialConfig;
+    for bad in ["1.0", "-1e-300", "nan", "inf"] {
+        let text = format!("[scenario.filter]\nskip_below = {bad}\n");
+        let err = TrialConfig::from_toml_str(&text).err();
+        assert_eq!(
+            err.as_ref().and_then(SimError::field),
+            Some("scenario.filter.skip_below"),
+            "{bad}: {err:?}"
+        );
+    }
+    for good in ["0.0", "1e-250", "0.5"] {
+        let text = format!("[scenario.filter]\nskip_below = {good}\n");
+        assert!(TrialConfig::from_toml_str(&text).is_ok(), "{good}");
+    }
+}
+
+#[test]
 fn flush_probability_is_validated() {
     use slag_sim::trial::TrialConfig;
     let field = |text: &str| {
