@@ -407,11 +407,13 @@ impl<B: Belief> Observer<B> for Recorder {
             let asked = Python::attach(|py| -> PyResult<bool> {
                 let update = PyDict::new(py);
                 update.set_item("update", self.theta.len() - 1)?;
-                update.set_item("known", vector(py, e.measurement.known.as_slice().to_vec()))?;
-                update.set_item("z", vector(py, e.measurement.z.as_slice().to_vec()))?;
-                update.set_item("action", vector(py, e.action.as_slice().to_vec()))?;
+                // (The rows just recorded: the mode is not searched twice.)
+                let last = |rows: &[Vec<f64>]| rows.last().cloned().unwrap_or_default();
+                update.set_item("known", vector(py, last(&self.known)))?;
+                update.set_item("z", vector(py, last(&self.z)))?;
+                update.set_item("action", vector(py, last(&self.action)))?;
                 update.set_item("theta", e.goal_probability)?;
-                update.set_item("mode", vector(py, e.belief.mode().as_slice().to_vec()))?;
+                update.set_item("mode", vector(py, last(&self.mode)))?;
                 update.set_item("plan", e.plan)?;
                 update.set_item("step", e.step)?;
                 callback.bind(py).call1((update,))?.is_truthy()

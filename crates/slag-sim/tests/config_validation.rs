@@ -173,38 +173,33 @@ fn replan_horizon_reads_from_its_table() -> Result<(), SimError> {
     Ok(())
 }
 
+/// `table.key` accepts exactly `[0, 1)`: 1, a negative, NaN and ∞ are
+/// errors naming the dotted field; 0, a tiny and a middle value are not.
+fn assert_half_open_fraction(table: &str, key: &str) {
+    use slag_sim::trial::TrialConfig;
+    let read = |value: &str| TrialConfig::from_toml_str(&format!("[{table}]\n{key} = {value}\n"));
+    for bad in ["1.0", "-1e-300", "-0.1", "nan", "inf"] {
+        let err = read(bad).err();
+        assert_eq!(
+            err.as_ref().and_then(SimError::field),
+            Some(format!("{table}.{key}").as_str()),
+            "{key} = {bad}: {err:?}"
+        );
+    }
+    for good in ["0.0", "1e-250", "0.5"] {
+        assert!(read(good).is_ok(), "{key} = {good}: {:?}", read(good).err());
+    }
+}
+
 /// The motion guard's probability must lie in `[0, 1)`.
 #[test]
 fn target_guard_probability_is_validated() {
-    use slag_sim::trial::TrialConfig;
-    for bad in ["1.0", "-0.1", "nan"] {
-        let text = format!("[planner]\ntarget_guard_probability = {bad}\n");
-        let result = TrialConfig::from_toml_str(&text);
-        assert_eq!(
-            result.err().as_ref().and_then(SimError::field),
-            Some("planner.target_guard_probability"),
-            "{bad}"
-        );
-    }
-    assert!(TrialConfig::from_toml_str("[planner]\ntarget_guard_probability = 0.05\n").is_ok());
+    assert_half_open_fraction("planner", "target_guard_probability");
 }
 
 #[test]
 fn skip_below_is_validated() {
-    use slag_sim::trial::TrialConfig;
-    for bad in ["1.0", "-1e-300", "nan", "inf"] {
-        let text = format!("[scenario.filter]\nskip_below = {bad}\n");
-        let err = TrialConfig::from_toml_str(&text).err();
-        assert_eq!(
-            err.as_ref().and_then(SimError::field),
-            Some("scenario.filter.skip_below"),
-            "{bad}: {err:?}"
-        );
-    }
-    for good in ["0.0", "1e-250", "0.5"] {
-        let text = format!("[scenario.filter]\nskip_below = {good}\n");
-        assert!(TrialConfig::from_toml_str(&text).is_ok(), "{good}");
-    }
+    assert_half_open_fraction("scenario.filter", "skip_below");
 }
 
 #[test]
@@ -217,14 +212,7 @@ fn flush_probability_is_validated() {
             .and_then(SimError::field)
             .map(str::to_owned)
     };
-    for bad in ["1.0", "-0.1", "nan"] {
-        let text = format!("[scenario.filter.beam]\nflush_probability = {bad}\n");
-        assert_eq!(
-            field(&text).as_deref(),
-            Some("scenario.filter.beam.flush_probability"),
-            "{bad}"
-        );
-    }
+    assert_half_open_fraction("scenario.filter.beam", "flush_probability");
     // It needs the shared offset the flush pose is a value of.
     let per_ray =
         "[scenario.filter.beam]\nflush_probability = 0.3\noccluder_offset = \"per_ray\"\n";
@@ -239,17 +227,7 @@ fn flush_probability_is_validated() {
 
 #[test]
 fn pressed_prior_is_validated() {
-    use slag_sim::trial::TrialConfig;
-    for bad in ["1.0", "-0.1", "nan", "inf"] {
-        let text = format!("[scenario.filter]\npressed_prior = {bad}\n");
-        let err = TrialConfig::from_toml_str(&text).err();
-        assert_eq!(
-            err.as_ref().and_then(SimError::field),
-            Some("scenario.filter.pressed_prior"),
-            "{bad}"
-        );
-    }
-    assert!(TrialConfig::from_toml_str("[scenario.filter]\npressed_prior = 0.5\n").is_ok());
+    assert_half_open_fraction("scenario.filter", "pressed_prior");
 }
 
 #[test]

@@ -514,29 +514,11 @@ impl FilterConfig {
             ));
         }
 
-        let pressed = self.pressed_prior;
-        if !(0.0..1.0).contains(&pressed) {
-            return Err(SimError::invalid_config(
-                "filter.pressed_prior",
-                format!("must lie in [0, 1), got {pressed}"),
-            ));
-        }
-
-        let skip = self.skip_below;
-        if !(0.0..1.0).contains(&skip) {
-            return Err(SimError::invalid_config(
-                "filter.skip_below",
-                format!("must lie in [0, 1), got {skip}"),
-            ));
-        }
+        check_half_open_unit("filter.pressed_prior", self.pressed_prior)?;
+        check_half_open_unit("filter.skip_below", self.skip_below)?;
 
         let flush = beam.flush_probability;
-        if !(0.0..1.0).contains(&flush) {
-            return Err(SimError::invalid_config(
-                "filter.beam.flush_probability",
-                format!("must lie in [0, 1), got {flush}"),
-            ));
-        }
+        check_half_open_unit("filter.beam.flush_probability", flush)?;
         let shared_offset = beam.bin_width_spread && beam.occluder_offset != OccluderOffset::PerRay;
         let needs_shared_offset =
             "needs bin_width_spread = true and occluder_offset = \"per_scan\" or \"across_scans\"";
@@ -580,6 +562,18 @@ impl FilterConfig {
         check_count("filter.ransac.max_lines", ransac.max_lines)?;
         check_count("filter.ransac.initial_scans", ransac.initial_scans)?;
         check_non_negative("filter.ransac.angle_margin_rad", ransac.angle_margin_rad)
+    }
+}
+
+/// `value` in `[0, 1)`.
+fn check_half_open_unit(field: &str, value: f64) -> Result<(), SimError> {
+    if (0.0..1.0).contains(&value) {
+        Ok(())
+    } else {
+        Err(SimError::invalid_config(
+            field,
+            format!("must lie in [0, 1), got {value}"),
+        ))
     }
 }
 

@@ -86,6 +86,9 @@ pub(crate) struct GridLayout {
     /// that order, and per-cell state it keeps (the offset memory) is
     /// stored in visiting order, see [`GridLayout::slot`].
     pair_rank: Vec<usize>,
+    /// Per `(s, dx)` bin pair (index `i·n_dx + j`), its occluder position
+    /// `m` (the index into `u`).
+    pair_position: Vec<usize>,
 }
 
 impl GridLayout {
@@ -141,6 +144,12 @@ impl GridLayout {
         for (rank, &(i, j)) in pairs.iter().flatten().enumerate() {
             pair_rank[i * dx.len() + j] = rank;
         }
+        let mut pair_position = vec![0; s.len() * dx.len()];
+        for (m, group) in pairs.iter().enumerate() {
+            for &(i, j) in group {
+                pair_position[i * dx.len() + j] = m;
+            }
+        }
         Ok(Self {
             s,
             dx,
@@ -150,6 +159,7 @@ impl GridLayout {
             u_step,
             pairs,
             pair_rank,
+            pair_position,
         })
     }
 
@@ -1106,14 +1116,7 @@ pub(crate) fn log_likelihoods(
         hi: layout.u.len().saturating_sub(1),
     };
     let windows = selected.map(|sel| {
-        let mut position = vec![0; layout.pair_rank.len()];
-        for (m, pairs) in layout.pairs.iter().enumerate() {
-            for &(i, j) in pairs {
-                if let Some(p) = position.get_mut(i * n_dx + j) {
-                    *p = m;
-                }
-            }
-        }
+        let position = &layout.pair_position;
         let slices = n_dy * n_th;
         let mut windows = vec![Span::EMPTY; slices];
         for (c, _) in sel.iter().enumerate().filter(|(_, keep)| **keep) {
