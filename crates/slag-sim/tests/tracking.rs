@@ -143,6 +143,50 @@ fn likelihood_surfaces_match_the_worlds_ranges() -> Result<(), SimError> {
     Ok(())
 }
 
+/// The per-ray terms, against the model's definition (`ρ = 1 + Σ π β`,
+/// divided by the same mixture with no surface): a ray that meets no
+/// modelled surface and reads a no return has `ln ρ = 0`; a ray whose only
+/// surface is certain and read at its expected range has `ln ρ > 0`; and
+/// without the offset factor (`occluder_offset = "per_ray"`) the terms sum
+/// to the state's log-likelihood.
+#[test]
+fn ray_terms_follow_the_mixture_and_sum_to_the_likelihood() -> Result<(), SimError> {
+    let mut config = ScenarioConfig::default();
+    config.filter.beam.occluder_offset = OccluderOffset::PerRay;
+    let (mut empty, mut certain) = (0, 0);
+    for contingency in Contingency::ALL {
+        for seed in 0..4 {
+            let mut rng = ChaCha8Rng::seed_from_u64(seed);
+            let scene = sample_scene(&config, contingency, &mut rng)?;
+            let world = PhysicsWorld::new(&config, &scene)?;
+            let model = BoxTracking::new(&config, true_line(&config, &scene))?;
+            let w = truth_of(model.geometry(), &scene);
+            let tip = tip_of(&world);
+            let z = world.noiseless_scan().ranges;
+            let terms = model.ray_log_likelihoods(&tip, &w, &z).unwrap();
+            let mixtures = model.ray_mixtures(&tip, &w).unwrap();
+            for (r, (term, mixture)) in terms.iter().zip(&mixtures).enumerate() {
+                if mixture.surfaces.is_empty() && z[r] >= config.laser.max_range_m {
+                    empty += 1;
+                    assert_eq!(*term, 0.0, "{contingency} seed {seed} ray {r}");
+                }
+                if let [surface] = mixture.surfaces.as_slice()
+                    && surface.probability == 1.0
+                {
+                    certain += 1;
+                    assert!(*term > 0.0, "{contingency} seed {seed} ray {r}: {term}");
+                }
+            }
+            let mut whole = [0.0];
+            model.log_likelihood_batch_generic(&tip, &w, &z, &mut whole).unwrap();
+            let sum: f64 = terms.iter().sum();
+            assert!((sum - whole[0]).abs() < 1e-9, "{sum} against {}", whole[0]);
+        }
+    }
+    assert!(empty > 20 && certain > 100, "{empty} empty, {certain} certain rays");
+    Ok(())
+}
+
 /// The fast grid path and the state-by-state path are one model: on noisy
 /// scans of random scenes, from the start and after the paddle has moved,
 /// the two agree on every cell up to the scan's constant.

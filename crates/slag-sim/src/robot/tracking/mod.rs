@@ -268,6 +268,27 @@ impl BoxTracking {
         ))
     }
 
+    /// Each ray's term `ln ρ_r` of the log-likelihood of scan `z` at
+    /// `(known, uncertain)` (see the module documentation), for diagnostics:
+    /// which rays favour one state over another. Their sum is the state's
+    /// log-likelihood (up to the constant `C`) before the likelihood
+    /// exponent and without the occluder-offset factor `ln F`, which
+    /// belongs to no ray (with `filter.beam.occluder_offset = "per_ray"`
+    /// there is none).
+    pub fn ray_log_likelihoods(
+        &self,
+        known: &[f64],
+        uncertain: &[f64],
+        z: &[f64],
+    ) -> Result<Vec<f64>> {
+        let tip = self.check_known(known)?;
+        self.check_uncertain(uncertain)?;
+        let readings = self.readings(z)?;
+        let rays = self.rays(&tip, &readings);
+        let mut sums = offset::OffsetSums::default();
+        Ok(generic::ray_terms(&self.faces, self.beam.hit_var, &rays, uncertain, &mut sums).collect())
+    }
+
     /// The grid's fast path on exactly its cell centres (only the
     /// `selected` cells, if given); any other batch state by state.
     fn grid_batch(
