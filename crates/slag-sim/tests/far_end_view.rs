@@ -1,10 +1,8 @@
-//! A known failure of the box model (issue 3, hard seed 8), kept as a
-//! reproducer: seen from beside its far end, a pressed pair's seam is
-//! still unobserved, yet the belief moves to the seam at the occluder's
-//! *minimum* width from its visible end.
-//!
-//! Run with `cargo test --release -p slag-sim --test far_end_view --
-//! --ignored --nocapture` (under a second); it prints `P(s)` per ten scans.
+//! Hard seed 8's pair seen from beside the occluder's far end: the seam is
+//! still unobserved there, and the belief must stay spread over the seams
+//! the unknown widths allow. Without the occluder's far side modelled it
+//! moves to the seam at the occluder's *minimum* width from its visible end
+//! (seed 8's failure). `--nocapture` prints `P(s)` per ten scans.
 #![allow(clippy::unwrap_used)]
 
 mod common;
@@ -86,35 +84,53 @@ fn beside_the_far_end(config: &ScenarioConfig) -> Result<(Vec<f64>, f64, f64), S
     Ok((belief.marginal(0)?, seam_s, seam_s - occluder_width))
 }
 
+fn largest(p: &[f64]) -> f64 {
+    p.iter().copied().fold(0.0, f64::max)
+}
+
 /// Every seam from the occluder's end plus its minimum width (12 cm) to
 /// the end plus its maximum (25 cm) explains the scans, so `P(s)` must
 /// stay spread over that range: no bin above 0.25, at least eight above
-/// 2 %.
-///
-/// Measured 2026-12-17 with the defaults: the largest bin holds 0.53, at
-/// `s` = end + 12.1 cm (10.7 cm left of the true seam; seed 8 fails by
-/// 9.9 cm), its occluder turned one `dθ` bin. On seed 8 itself the
-/// per-update log-likelihoods of the pressed cells at `s = −0.081` and `s
-/// = +0.015` are identical ray by ray; the difference is the occluder
-/// offset's factor `F` (`occluder_offset = "across_scans"`): the readings
-/// of the occluder's far side (its left side face, seen from the left,
-/// 0–3 cm behind the front line at its end) are taken as front-face hits,
-/// and pull the offset of the cells that can turn their occluder's end
-/// toward them. A cell whose occluder's corner region the start-pose scans
-/// pinned cannot, so the cells with the seam nearest the end win. Not a
-/// bug of the fast path: the state-by-state path with the same memory
-/// gives the same values. With `occluder_far_side` on, `P(s)` stays spread
-/// here (largest bin 0.12), yet seed 8 still fails (9.28 cm).
+/// 2 %. It does with the occluder's far side modelled (the default since
+/// 2026-12-17; largest bin 0.12 when measured).
 #[test]
-#[ignore = "known failure (issue 3, hard seed 8): the belief moves to the occluder's minimum width"]
 fn beside_the_far_end_a_pressed_pairs_seam_stays_unobserved() -> Result<(), SimError> {
-    let (p, seam_s, end_s) = beside_the_far_end(&ScenarioConfig::default())?;
-    let largest = p.iter().copied().fold(0.0, f64::max);
+    let config = ScenarioConfig::default();
+    assert!(config.filter.beam.occluder_far_side);
+    let (p, seam_s, end_s) = beside_the_far_end(&config)?;
     let supported = p.iter().filter(|v| **v > 0.02).count();
     println!("seam at s = {seam_s:.3}, occluder's end at {end_s:.3}");
     assert!(
-        largest < 0.25 && supported >= 8,
-        "P(s) = {p:.2?}: largest {largest:.2}, {supported} bins above 2 %"
+        largest(&p) < 0.25 && supported >= 8,
+        "P(s) = {p:.2?}: largest {:.2}, {supported} bins above 2 %",
+        largest(&p)
     );
+    Ok(())
+}
+
+/// Without the far side, the same scans put half the belief in one `s`
+/// bin, at the occluder's end plus its minimum width: hard seed 8's failure
+/// (9.90 cm, 10 cm left of the true seam). Measured 2026-12-17: the
+/// largest bin holds 0.53, at `s` = end + 12.1 cm, its occluder turned one
+/// `dθ` bin. On seed 8 itself the per-update log-likelihoods of the pressed
+/// cells at `s = −0.081` and `s = +0.015` are identical ray by ray; the
+/// difference is the occluder offset's factor `F` (`occluder_offset =
+/// "across_scans"`): the readings of the occluder's far side (its left side
+/// face, seen from the left, 0–3 cm behind the front line at its end) are
+/// taken as front-face hits, and pull the offset of the cells that can
+/// turn their occluder's end toward them, while a cell whose occluder's
+/// corner region the start-pose scans pinned cannot. (The state-by-state
+/// path with the same memory gives the same values: not a fast-path bug.)
+/// With the far side on, seed 8 still fails (9.28 cm) for a later reason.
+#[test]
+fn without_the_far_side_the_belief_moves_to_the_minimum_width() -> Result<(), SimError> {
+    let mut config = ScenarioConfig::default();
+    config.filter.beam.occluder_far_side = false;
+    let (p, _, end_s) = beside_the_far_end(&config)?;
+    let centres = config.filter.grid.to_grid()?.axis_centres(0)?;
+    let mode = (0..p.len()).max_by(|&a, &b| p[a].total_cmp(&p[b])).unwrap();
+    assert!(largest(&p) > 0.4, "P(s) = {p:.2?}");
+    let width = centres[mode] - end_s;
+    assert!((width - 0.12).abs() < 0.01, "mode at end + {width:.3} m");
     Ok(())
 }

@@ -178,12 +178,17 @@ fn ray_terms_follow_the_mixture_and_sum_to_the_likelihood() -> Result<(), SimErr
                 }
             }
             let mut whole = [0.0];
-            model.log_likelihood_batch_generic(&tip, &w, &z, &mut whole).unwrap();
+            model
+                .log_likelihood_batch_generic(&tip, &w, &z, &mut whole)
+                .unwrap();
             let sum: f64 = terms.iter().sum();
             assert!((sum - whole[0]).abs() < 1e-9, "{sum} against {}", whole[0]);
         }
     }
-    assert!(empty > 20 && certain > 100, "{empty} empty, {certain} certain rays");
+    assert!(
+        empty > 20 && certain > 100,
+        "{empty} empty, {certain} certain rays"
+    );
     Ok(())
 }
 
@@ -209,11 +214,16 @@ fn fast_grid_path_matches_the_state_by_state_path() -> Result<(), SimError> {
 /// and they differ from the model without it (the far side is met).
 #[test]
 fn fast_grid_path_matches_with_the_far_side() -> Result<(), SimError> {
-    let mut far = ScenarioConfig::default();
-    far.filter.beam.occluder_far_side = true;
+    let far = ScenarioConfig::default();
+    assert!(
+        far.filter.beam.occluder_far_side,
+        "the far side is on by default"
+    );
     let left = Vector2::new(-0.05, 0.01);
     let with = fast_grid_path_matches_for(&far, left, 5)?;
-    let without = fast_grid_path_matches_for(&ScenarioConfig::default(), left, 5)?;
+    let mut no_far = ScenarioConfig::default();
+    no_far.filter.beam.occluder_far_side = false;
+    let without = fast_grid_path_matches_for(&no_far, left, 5)?;
     let changed = with
         .iter()
         .zip(&without)

@@ -223,10 +223,15 @@ pub struct BeamConfig {
     /// beyond the front face's crossing. Left out, such returns favour the
     /// cells whose occluder's front face is turned or extended to reach
     /// them, or whose target's near side sits where the occluder's far side
-    /// is (hard seeds 8 and 18 fail that way). Default `false` (measured,
-    /// hard seeds 0–71: 52 / 72 with it, as without; it fixes seeds 8, 18,
-    /// 30 and 41 and loses 5, 21, 48 and 66: one far side placed per ray
-    /// is not one width shared by the scan).
+    /// is (hard seed 8's belief goes to the seam at the occluder's minimum
+    /// width from its end: `tests/far_end_view.rs`). Default `true`
+    /// (measured 2026-12-17 with the other defaults, hard seeds 0–287:
+    /// 173 / 288 successes against 175 without it, failures of 10 cm or
+    /// more 19 against 34 (20 trials left that class, 5 entered it: sign
+    /// test p = 0.004), mean final error 3.1 against 3.6 cm; easy seeds
+    /// 0–143 unchanged; the paper's hard seeds 0–11 9 / 12 against 11 / 12).
+    /// One far side placed per ray is not one width shared by the scan
+    /// (see `robot::tracking`'s `far_side`).
     pub occluder_far_side: bool,
     /// With the occluder's offset marginalised (`occluder_offset` other
     /// than `"per_ray"`, and `bin_width_spread`; `true` is an error
@@ -298,7 +303,7 @@ impl Default for BeamConfig {
             corner_spread: false,
             offset_memory_reset: OffsetMemoryReset::PushedCells,
             flush_probability: 0.0,
-            occluder_far_side: false,
+            occluder_far_side: true,
             occluder_faces_at_centre: false,
         }
     }

@@ -1,5 +1,5 @@
 //! The occluder's far side: the side face at the end of its unknown width
-//! (`filter.beam.occluder_far_side`, off by default).
+//! (`filter.beam.occluder_far_side`, on by default).
 //!
 //! The model's occluder has its front face and the side at its known
 //! corner (see `scene`); the side at the other end, a width `ℓ ~ U[min,
@@ -34,8 +34,10 @@
 //! a 2σ margin, the noise tail of front-face hits did (the belief went to
 //! the cells with the most face beyond `min`). A consistent model takes
 //! one width per cell for every ray and scan, as the occluder's offset is
-//! taken (`offset`); this one measured even with leaving the far side out
-//! (hard seeds 0–71: 52 / 72 either way), hence off.
+//! taken (`offset`). This one is on by default all the same: over hard
+//! seeds 0–287 it leaves the successes as they were (173 against 175)
+//! and takes the failures of 10 cm or more from 34 to 19 (see
+//! `BeamConfig::occluder_far_side`).
 
 use nalgebra::{Point2, Vector2};
 

@@ -286,7 +286,10 @@ impl BoxTracking {
         let readings = self.readings(z)?;
         let rays = self.rays(&tip, &readings);
         let mut sums = offset::OffsetSums::default();
-        Ok(generic::ray_terms(&self.faces, self.beam.hit_var, &rays, uncertain, &mut sums).collect())
+        Ok(
+            generic::ray_terms(&self.faces, self.beam.hit_var, &rays, uncertain, &mut sums)
+                .collect(),
+        )
     }
 
     /// The grid's fast path on exactly its cell centres (only the
