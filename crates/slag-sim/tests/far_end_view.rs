@@ -121,7 +121,13 @@ fn beside_the_far_end_a_pressed_pairs_seam_stays_unobserved() -> Result<(), SimE
 /// turn their occluder's end toward them, while a cell whose occluder's
 /// corner region the start-pose scans pinned cannot. (The state-by-state
 /// path with the same memory gives the same values: not a fast-path bug.)
-/// With the far side on, seed 8 still fails (9.28 cm) for a later reason.
+/// With the far side on, seed 8 still fails (9.28 cm): replayed, its belief
+/// drifts the same way in the same updates, only slower (the cells near the
+/// true seam 7 nats down by update 80), since a far side is taken only for
+/// readings at least four hit σ behind the line and most of these are
+/// 0–3 cm behind it. With that margin at 2, 1 or 0.5 σ the drift goes to
+/// the other extreme (the seam at the occluder's maximum width): one far
+/// side placed per ray, not one end shared by the scan.
 #[test]
 fn without_the_far_side_the_belief_moves_to_the_minimum_width() -> Result<(), SimError> {
     let mut config = ScenarioConfig::default();
