@@ -61,14 +61,7 @@ fn beside_the_far_end(config: &ScenarioConfig) -> Result<(Vec<f64>, f64, f64), S
         filter.correct(&mut belief, &tip(&world), &z)?;
     }
     let goal = seam - 0.29 * e1 - 0.15 * e2;
-    for _ in 0..400 {
-        let d = goal - world.paddle_tip();
-        if d.norm() < 1e-3 {
-            break;
-        }
-        world.step(d * 10.0)?;
-    }
-    assert!((goal - world.paddle_tip()).norm() < 1e-3);
+    common::drive_to(&mut world, goal)?;
     for batch in 1..=4 {
         for _ in 0..10 {
             let z = world.scan(&mut rng).ranges;

@@ -671,14 +671,7 @@ fn near_the_face_a_flush_pair_keeps_the_belief_spread() -> Result<(), SimError> 
         }
         // Drive (without touching) to the pose in front of the seam.
         let goal = scene.target.corner - 0.02 * e1 - 0.02 * e2;
-        for _ in 0..400 {
-            let d = goal - world.paddle_tip();
-            if d.norm() < 1e-3 {
-                break;
-            }
-            world.step(d * 10.0)?;
-        }
-        assert!((goal - world.paddle_tip()).norm() < 1e-3);
+        common::drive_to(&mut world, goal)?;
         for _ in 0..30 {
             let z = world.scan(&mut rng).ranges;
             filter.correct(&mut belief, &tip_of(&world), &z)?;
@@ -751,13 +744,7 @@ fn a_pressed_pairs_cells_are_equally_likely_wherever_the_seam() -> Result<(), Si
         let mut belief = HistogramBelief::uniform(grid.clone());
         // Drive (without touching) to 2 cm in front of the seam, then scan.
         let goal = scene.target.corner - 0.02 * e2;
-        for _ in 0..400 {
-            let d = goal - world.paddle_tip();
-            if d.norm() < 1e-3 {
-                break;
-            }
-            world.step(d * 10.0)?;
-        }
+        common::drive_to(&mut world, goal)?;
         let mut rng = ChaCha8Rng::seed_from_u64(7);
         for _ in 0..40 {
             let z = world.scan(&mut rng).ranges;

@@ -51,6 +51,22 @@ pub fn world(scene: &TrueScene) -> Result<PhysicsWorld, SimError> {
     PhysicsWorld::new(&ScenarioConfig::default(), scene)
 }
 
+/// Steers the paddle tip to `goal` (proportional control, at most 400
+/// steps) and checks that it got there within 1 mm; what it touches on the
+/// way is up to the caller's path.
+pub fn drive_to(world: &mut PhysicsWorld, goal: Point2<f64>) -> Result<(), SimError> {
+    for _ in 0..400 {
+        let d = goal - world.paddle_tip();
+        if d.norm() < 1e-3 {
+            break;
+        }
+        world.step(d * 10.0)?;
+    }
+    let miss = (goal - world.paddle_tip()).norm();
+    assert!(miss < 1e-3, "the tip stopped {miss} m from {goal}");
+    Ok(())
+}
+
 /// Runs `steps` control steps of `velocity`; returns whether the paddle
 /// touched the target in any of them.
 pub fn drive(
