@@ -535,3 +535,84 @@ fn an_observer_can_stop_the_run_and_a_second_run_continues() {
     assert_eq!(run.updates, 6);
     assert_eq!(stop.updates, 6);
 }
+
+/// Per plan: the (step, Θ) of every update, and how the plan ended.
+#[derive(Default)]
+struct GoalLog {
+    updates: Vec<Vec<(usize, f64)>>,
+    ends: Vec<(PlanEnd, usize)>,
+}
+impl Observer<HistogramBelief> for GoalLog {
+    fn on_plan(&mut self, _index: usize, _plan: &Plan<HistogramBelief>) {
+        self.updates.push(Vec::new());
+    }
+    fn on_update(&mut self, event: &UpdateEvent<'_, HistogramBelief>) {
+        if let Some(plan) = self.updates.last_mut() {
+            plan.push((event.step, event.goal_probability));
+        }
+    }
+    fn on_plan_end(&mut self, _index: usize, end: PlanEnd, steps: usize) {
+        self.ends.push((end, steps));
+    }
+}
+
+/// With `GoalTest::EveryUpdate` no plan runs past the action in which `Θ`
+/// reached `ω`, and such a plan ends `GoalReached`; with the paper's
+/// `BetweenPlans` some plan does run on (so the test tells the two apart),
+/// on the same step-edge trials (three measurements per action).
+#[test]
+fn every_update_goal_test_ends_the_plan_after_the_goal_is_reached() {
+    use rand::SeedableRng;
+    use slag_core::planner::GoalTest;
+    let run = |goal_test: GoalTest, seed: u64| -> GoalLog {
+        let settings = ControllerSettings {
+            goal_test,
+            ..trial_settings()
+        };
+        let omega = settings.goal_probability;
+        let filter = step_edge::histogram_filter().unwrap();
+        let controller =
+            Controller::new(&StepEdge, &StepEdge, &StepEdge, &filter, settings).unwrap();
+        let at = std::rc::Rc::new(std::cell::Cell::new(step_edge::START));
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        let edge = StepEdge::sample_edge(&mut rng);
+        let inner = step_edge::StepEdgeWorld::new(step_edge::START, edge, rng.clone()).unwrap();
+        let mut world = SubStepWorld { inner, at };
+        let mut log = GoalLog::default();
+        let summary = controller
+            .run(
+                step_edge::histogram_prior().unwrap(),
+                &mut world,
+                &mut log,
+                &mut rng,
+            )
+            .unwrap();
+        if summary.termination == slag_core::planner::Termination::GoalReached {
+            assert!(summary.goal_probability >= omega);
+        }
+        log
+    };
+    let omega = trial_settings().goal_probability;
+    // Whether some plan ran an action after the one in which Θ ≥ ω.
+    let ran_on = |log: &GoalLog| {
+        log.updates.iter().any(|plan| {
+            plan.iter()
+                .find(|(_, theta)| *theta >= omega)
+                .is_some_and(|(step, _)| plan.iter().any(|(s, _)| s > step))
+        })
+    };
+    let (mut paper_ran_on, mut reached) = (0, 0);
+    for seed in 0..10 {
+        let log = run(GoalTest::EveryUpdate, seed);
+        assert!(!ran_on(&log), "seed {seed}: a plan ran past the goal");
+        for (plan, (end, _)) in log.updates.iter().zip(&log.ends) {
+            if plan.iter().any(|(_, theta)| *theta >= omega) && *end != PlanEnd::UpdateLimit {
+                assert_eq!(*end, PlanEnd::GoalReached, "seed {seed}");
+                reached += 1;
+            }
+        }
+        paper_ran_on += usize::from(ran_on(&run(GoalTest::BetweenPlans, seed)));
+    }
+    assert!(reached > 0, "no plan reached the goal");
+    assert!(paper_ran_on > 0, "between plans, no plan ran past the goal");
+}

@@ -8,6 +8,7 @@ use crate::belief::{BayesFilter, Belief, Transition};
 use crate::error::{Error, Result, check_finite, check_len};
 use crate::model::{Dynamics, Goal, Observation};
 use crate::planner::create::{Planner, goal_probability};
+use crate::planner::settings::GoalTest;
 use crate::planner::world::{Observer, PlanEnd, UpdateEvent, World};
 use crate::planner::{ControllerSettings, DivergenceTest};
 
@@ -104,11 +105,12 @@ where
     /// Runs Algorithm 1 from `belief` until `Θ(b, r, x_g) ≥ ω` or a limit:
     /// plan, execute with a filter update per measurement, re-plan when the
     /// belief diverges from the plan's (once the executed part has gained
-    /// information, `J < 1 − ρ`) or the plan runs out. As in the paper, `Θ`
-    /// is tested between plans, not during one: a goal-directed plan runs to
-    /// its end, which puts the robot on the hypothesis's goal rather than on
-    /// the edge of the goal ball (measured on step-edge: stopping mid-plan
-    /// ends trials ≈ r from the goal). Every plan has the planner's `T`
+    /// information, `J < 1 − ρ`) or the plan runs out. By default, as in the
+    /// paper, `Θ` is tested between plans, not during one: a goal-directed
+    /// plan runs to its end, which puts the robot on the hypothesis's goal
+    /// rather than on the edge of the goal ball (measured on step-edge:
+    /// stopping mid-plan ends trials ≈ r from the goal); with
+    /// [`GoalTest::EveryUpdate`] it is also tested after every update. Every plan has the planner's `T`
     /// knots unless `replan_horizon` shrinks re-plans to the last full
     /// plan's deadline (see [`ReplanHorizon`](crate::planner::ReplanHorizon)).
     /// `rng` draws the samples; the run is a pure function of its inputs and
@@ -210,6 +212,14 @@ where
                     if updates >= s.max_updates {
                         end = PlanEnd::UpdateLimit;
                         break 'plan;
+                    }
+                    // Like a divergence, the goal ends the plan after the
+                    // action's remaining measurements.
+                    if end == PlanEnd::Completed
+                        && s.goal_test == GoalTest::EveryUpdate
+                        && theta >= s.goal_probability
+                    {
+                        end = PlanEnd::GoalReached;
                     }
                     // Once diverged, the action's remaining measurements are
                     // still filtered: the world has already moved through

@@ -13,7 +13,7 @@ mod world;
 pub use controller::{Controller, RunSummary, Termination};
 pub use create::{Plan, PlanSeeds, Planner, goal_probability};
 pub use dirtran::{DirectTranscription, WeightForm};
-pub use settings::{ControllerSettings, DivergenceTest, PlannerSettings, ReplanHorizon};
+pub use settings::{ControllerSettings, DivergenceTest, GoalTest, PlannerSettings, ReplanHorizon};
 pub use shooting::ShootingTranscription;
 pub use solve::{DirTranRequest, DirTranSolution, Transcription, solve_dirtran};
 pub use world::{Measurement, NoObserver, Observer, PlanEnd, UpdateEvent, World};

@@ -158,6 +158,24 @@ impl ReplanHorizon {
     }
 }
 
+/// When the controller tests `Θ(b, r, x_g) ≥ ω`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum GoalTest {
+    /// Before each plan (the paper's Algorithm 1): a goal-directed plan
+    /// runs to its end, even through updates whose belief already has the
+    /// goal (its last actions can then carry the robot off it).
+    #[default]
+    BetweenPlans,
+    /// Also after every filter update: the plan ends
+    /// ([`PlanEnd::GoalReached`](crate::planner::PlanEnd::GoalReached)) after
+    /// the action in which `Θ ≥ ω` (its remaining measurements are still
+    /// filtered), and the run ends if `Θ ≥ ω` still holds then. The robot
+    /// stops within about `r` of the belief's goal rather than on the
+    /// hypothesis's.
+    EveryUpdate,
+}
+
 /// Settings of the re-planning controller (Algorithm 1).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -168,6 +186,8 @@ pub struct ControllerSettings {
     pub goal_radius: f64,
     /// Stop once `Θ(b, r, x_g) ≥ ω`. Default 0.5, the paper's.
     pub goal_probability: f64,
+    /// When `Θ ≥ ω` is tested. Default [`GoalTest::BetweenPlans`] (paper).
+    pub goal_test: GoalTest,
     /// The divergence test. Default: KL divergence above 1 nat.
     pub divergence: DivergenceTest,
     /// `ρ`: a diverged plan is abandoned only once its executed part has
@@ -188,6 +208,7 @@ impl Default for ControllerSettings {
             planner: PlannerSettings::default(),
             goal_radius: 0.01,
             goal_probability: 0.5,
+            goal_test: GoalTest::BetweenPlans,
             divergence: DivergenceTest::default(),
             min_information: 0.05,
             max_updates: 500,

@@ -62,6 +62,9 @@ pub enum PlanEnd {
     UpdateLimit,
     /// The observer asked the run to stop ([`Observer::stop_requested`]).
     Stopped,
+    /// `Θ ≥ ω` after one of its updates, with
+    /// [`GoalTest::EveryUpdate`](crate::planner::GoalTest::EveryUpdate).
+    GoalReached,
 }
 
 /// One filter update, as reported to an [`Observer`].

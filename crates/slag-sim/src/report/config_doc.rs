@@ -487,6 +487,10 @@ const DOCS: &[(&str, &str)] = &[
         "Whether the planning dynamics stop the tip at the target's front face. Default `false` (measured: with `true`, plans drive the tip into the face at no cost, and the real paddle, which is not stopped, pushes the target and spoils the belief's frame). With `false` the tip moves exactly as commanded, as the world's kinematic paddle does.",
     ),
     (
+        "planner.controller.goal_test",
+        "When the controller tests `Θ ≥ ω`: `between_plans` (before each plan, the paper's Algorithm 1: a plan runs to its end even through updates whose belief already has the goal) or `every_update` (also after every filter update: the plan ends after that action, and the run ends if `Θ ≥ ω` still holds). Default `between_plans` (measured 2026-12-17 on seeds 0–143: `every_update` gives hard 90 / 144 against 100, failures of 10 cm or more 3 against 7, a median of 188.5 filter updates against 253.5; easy 143 / 144 either way; stopping once `Θ ≥ 0.5` leaves most of its lost trials 2–7 cm off, where the rest of the plan would have refined the belief and reached the corner).",
+    ),
+    (
         "planner.controller.replan_horizon",
         "How long a re-plan's horizon is.",
     ),

@@ -2,7 +2,9 @@
 
 use serde::{Deserialize, Serialize};
 use slag_core::nlp::SqpSettings;
-use slag_core::planner::{ControllerSettings, DivergenceTest, PlannerSettings, ReplanHorizon};
+use slag_core::planner::{
+    ControllerSettings, DivergenceTest, GoalTest, PlannerSettings, ReplanHorizon,
+};
 
 use crate::error::SimError;
 use crate::robot::PlanningModelConfig;
@@ -80,6 +82,12 @@ impl Default for BoxPlannerConfig {
                 },
                 goal_radius: 0.01,
                 goal_probability: 0.5,
+                // The paper's (see `GoalTest`). Measured on seeds 0–143:
+                // `EveryUpdate` gives hard 90 / 144 against 100 (failures of
+                // 10 cm or more 3 against 7, median updates 188.5 against
+                // 253.5), easy 143 / 144 either way: stopped at `Θ ≥ 0.5`,
+                // its lost trials end 2–7 cm off.
+                goal_test: GoalTest::BetweenPlans,
                 divergence: DivergenceTest::HypothesisRatio { threshold: 0.8 },
                 min_information: 0.05,
                 max_updates: 400,
