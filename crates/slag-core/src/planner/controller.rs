@@ -110,9 +110,10 @@ where
     /// plan runs to its end, which puts the robot on the hypothesis's goal
     /// rather than on the edge of the goal ball (measured on step-edge:
     /// stopping mid-plan ends trials ≈ r from the goal); with
-    /// [`GoalTest::EveryUpdate`] it is also tested after every update. Every plan has the planner's `T`
-    /// knots unless `replan_horizon` shrinks re-plans to the last full
-    /// plan's deadline (see [`ReplanHorizon`](crate::planner::ReplanHorizon)).
+    /// [`GoalTest::EveryUpdate`] it is also tested after every update.
+    /// Every plan has the planner's `T` knots unless `replan_horizon`
+    /// shrinks re-plans to the last full plan's deadline (see
+    /// [`ReplanHorizon`](crate::planner::ReplanHorizon)).
     /// `rng` draws the samples; the run is a pure function of its inputs and
     /// `rng`'s state.
     pub fn run<W: World + ?Sized>(
