@@ -227,6 +227,48 @@ fn a_trial_that_pushed_its_target_relocalises_and_still_reaches_the_corner() {
     assert!(plain.summary.final_error_m > 0.05, "{:?}", plain.summary);
 }
 
+/// The deepest the tip went behind the line of each update's record (m),
+/// and the most the occluder turned from its start (rad).
+fn deepest_and_turn(result: &slag_sim::trial::TrialResult) -> (f64, f64) {
+    let start = result.trace[0].true_occluder.unwrap().angle_rad;
+    let mut deepest = f64::NEG_INFINITY;
+    let mut turn = 0.0f64;
+    for u in &result.trace {
+        let line = result.line_of_update(u.update);
+        let tip = nalgebra::Point2::new(u.tip[0], u.tip[1]);
+        deepest = deepest.max((tip - line.origin).dot(&line.normal()));
+        turn = turn.max((u.true_occluder.unwrap().angle_rad - start).abs());
+    }
+    (deepest, turn)
+}
+
+/// Hard seed 5: without a depth limit its first push, at the occluder's
+/// right end, takes the tip 19.6 cm behind the line and turns the occluder
+/// 0.42 rad, beyond the filter grid's ±0.2 rad; the belief, localised to 3
+/// mm mid-push, loses the corner, the paddle then shoves the target 15 cm
+/// and the trial ends 6.4 cm off. With the default limit (the grid's
+/// deepest `dy`, 0.108 m) the tip stops at that depth, the occluder turns
+/// 0.185 rad, and the trial ends 1.1 cm from the corner.
+#[test]
+fn the_tip_stays_within_the_grid_depth_and_the_occluder_within_its_turn() {
+    let config = TrialConfig::default();
+    let limited = run_trial(&config, Contingency::Hard, 5).unwrap();
+    let (deepest, turn) = deepest_and_turn(&limited);
+    let limit = config.planner.max_tip_depth_m(&config.scenario);
+    assert_eq!(limit, config.scenario.filter.grid.dy_m.max);
+    // One control step of numerical slack (the physics steps the paddle).
+    assert!(deepest <= limit + 1e-3, "tip {deepest} m deep");
+    assert!(turn < 0.2, "the occluder turned {turn} rad");
+    assert!(limited.summary.success, "{:?}", limited.summary);
+
+    let off = TrialConfig::from_toml_str("[planner]\nmax_tip_depth_m = inf\n").unwrap();
+    let unlimited = run_trial(&off, Contingency::Hard, 5).unwrap();
+    let (deepest, turn) = deepest_and_turn(&unlimited);
+    assert!(deepest > 0.15, "tip only {deepest} m deep");
+    assert!(turn > 0.3, "the occluder turned only {turn} rad");
+    assert!(!unlimited.summary.success, "{:?}", unlimited.summary);
+}
+
 #[derive(Default)]
 struct Count {
     cached: Mutex<usize>,
@@ -345,6 +387,16 @@ fn bad_trial_configuration_names_the_field() {
         matches!(&err, SimError::InvalidConfig { field, .. } if field == "scenario.laser.fov_rad"),
         "{err}"
     );
+    for bad in ["0.0", "-0.05", "nan", "-inf"] {
+        let err = TrialConfig::from_toml_str(&format!("[planner]\nmax_tip_depth_m = {bad}\n"))
+            .unwrap_err();
+        assert!(
+            matches!(&err, SimError::InvalidConfig { field, .. } if field == "planner.max_tip_depth_m"),
+            "{bad}: {err}"
+        );
+    }
+    let c = TrialConfig::from_toml_str("[planner]\nmax_tip_depth_m = 0.05\n").unwrap();
+    assert_eq!(c.planner.max_tip_depth_m(&c.scenario), 0.05);
     let err = TrialConfig::from_toml_str("[planner]\nactoin_repeat = 3\n").unwrap_err();
     assert!(err.to_string().contains("actoin_repeat"), "{err}");
     // A partial table keeps the box planner's defaults for what it omits.

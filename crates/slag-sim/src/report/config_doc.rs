@@ -310,7 +310,7 @@ const DOCS: &[(&str, &str)] = &[
     ),
     (
         "planner.controller",
-        "The re-planning controller. Defaults: k = 15 (paper), ω = 0.5 (paper), plans always goal-directed (paper's hardware run), the hypothesis-ratio divergence test at 0.8 (paper's hardware run), r = 0.01 m, T = 20 knots, α = 0.5, the region scale of `Γ` at four bin widths, SQP to an optimality of 1e-4 in at most 60 iterations (choices, measured: see the source).",
+        "The re-planning controller. Defaults: k = 15 (paper), ω = 0.5 (paper), plans always goal-directed (paper's hardware run), the hypothesis-ratio divergence test at 0.8 (paper's hardware run), r = 0.01 m, T = 20 knots, α = 0.5, the region scale of `Γ` at four bin widths, SQP to an optimality of 1e-4 in at most 30 iterations with Clarabel's QP tolerance of 1e-8 (choices, measured: see the source).",
     ),
     ("planner.model", "The smooth planning models."),
     (
@@ -324,6 +324,10 @@ const DOCS: &[(&str, &str)] = &[
     (
         "planner.target_guard_probability",
         "Guard the paddle's motion: a control step that would take the paddle past the target's fitted front line where the belief gives the target's face more than this probability under it is stopped at the line. `0 ≤ p < 1`; 0 never guards. Default `0.05` (choice, measured: most failures used to shove the target, which the tracking model holds on its line; with the paper's grid and per-ray corner spread the guard took hard failures of 10 cm or more from 10 to 6 of 36 but successes from 20 to 17; all the defaults give hard 52/72 on seeds 0–71, 5 failures of 10 cm or more).",
+    ),
+    (
+        "planner.max_tip_depth_m",
+        "The deepest the paddle's tip goes behind the target's fitted front line (m): a control step that would take it deeper goes no deeper. Unset: `scenario.filter.grid.dy_m.max`, the deepest occluder the filter's grid holds (its push model translates the occluder without turning it, and a deep push at the occluder's end turns it beyond the grid's `dθ`); `inf` never limits it (the paper's robot). Default: unset (choice, measured: hard seeds 0–287 185 / 288 against 173 / 288 with `inf`, 13 trials won and 1 lost, failures of 10 cm or more 17 against 19; easy seeds 0–143 unchanged).",
     ),
     (
         "planner.relocalise",
@@ -519,6 +523,7 @@ const OPTIONAL: &[(&str, &str)] = &[
     ("scenario.filter.beam.max_range_m", "1.0"),
     ("scenario.filter.nominal_width_m", "0.185"),
     ("scenario.filter.nominal_depth_m", "0.15"),
+    ("planner.max_tip_depth_m", "0.108"),
 ];
 
 /// The comment of the interval and grid-axis keys, which mean the same in

@@ -6,6 +6,7 @@ use slag_core::planner::{
     ControllerSettings, DivergenceTest, GoalTest, PlannerSettings, ReplanHorizon,
 };
 
+use crate::config::ScenarioConfig;
 use crate::error::SimError;
 use crate::robot::PlanningModelConfig;
 
@@ -19,8 +20,8 @@ pub struct BoxPlannerConfig {
     /// (paper), plans always goal-directed (paper's hardware run), the
     /// hypothesis-ratio divergence test at 0.8 (paper's hardware run),
     /// r = 0.01 m, T = 20 knots, α = 0.5, the region scale of `Γ` at four
-    /// bin widths, SQP to an optimality of 1e-4 in at most 60 iterations
-    /// (choices, measured: see the source).
+    /// bin widths, SQP to an optimality of 1e-4 in at most 30 iterations with
+    /// Clarabel's QP tolerance of 1e-8 (choices, measured: see the source).
     pub controller: ControllerSettings,
     /// The smooth planning models.
     pub model: PlanningModelConfig,
@@ -44,6 +45,15 @@ pub struct BoxPlannerConfig {
     /// the defaults give hard 52/72 on seeds 0–71, 5 failures of 10 cm or
     /// more).
     pub target_guard_probability: f64,
+    /// The deepest the paddle's tip goes behind the target's fitted front
+    /// line (m): a control step that would take it deeper goes no deeper
+    /// (see `trial::guard`). Unset: `scenario.filter.grid.dy_m.max`, the
+    /// deepest occluder the filter's grid holds; `inf` never limits it
+    /// (the paper's robot). Default: unset (choice, measured: hard seeds
+    /// 0–287 185 / 288 against 173 / 288 with `inf`, 13 trials won and 1
+    /// lost, failures of 10 cm or more 17 against 19; easy seeds 0–143
+    /// unchanged).
+    pub max_tip_depth_m: Option<f64>,
     /// Re-localise when the target is seen to have moved off its fitted
     /// line (see `trial::target_motion`). Default: on, at most twice.
     pub relocalise: RelocaliseConfig,
@@ -102,12 +112,20 @@ impl Default for BoxPlannerConfig {
             action_repeat: 5,
             seeds: true,
             target_guard_probability: 0.05,
+            max_tip_depth_m: None,
             relocalise: RelocaliseConfig::default(),
         }
     }
 }
 
 impl BoxPlannerConfig {
+    /// The tip's depth limit (m): [`BoxPlannerConfig::max_tip_depth_m`],
+    /// else the grid's deepest `dy`.
+    pub fn max_tip_depth_m(&self, scenario: &ScenarioConfig) -> f64 {
+        self.max_tip_depth_m
+            .unwrap_or(scenario.filter.grid.dy_m.max)
+    }
+
     /// Checks every field, naming the first bad one (`planner.…`).
     pub fn validate(&self) -> Result<(), SimError> {
         self.controller.validate().map_err(|e| match e {
@@ -151,6 +169,14 @@ impl BoxPlannerConfig {
             return Err(SimError::invalid_config(
                 "planner.target_guard_probability",
                 format!("need 0 ≤ p < 1, got {p}"),
+            ));
+        }
+        if let Some(d) = self.max_tip_depth_m
+            && (d.is_nan() || d <= 0.0)
+        {
+            return Err(SimError::invalid_config(
+                "planner.max_tip_depth_m",
+                format!("need a depth > 0 (inf: no limit), got {d}"),
             ));
         }
         self.relocalise.validate()

@@ -12,6 +12,16 @@
 //! tip's coordinate along the line, `w` the paddle's width: the target's
 //! face runs right of its corner), stops the motion into the boxes at the
 //! line (and, past it, the motion toward the target).
+//!
+//! It also keeps the tip within `max_depth_m` of the line: a step that
+//! would take it deeper goes no deeper than that. The filter's grid holds
+//! the occluder's corner only up to `filter.grid.dy_m.max` behind the
+//! line, and its push model translates the occluder without turning it; a
+//! push driven deeper than the grid leaves the belief no cell for the
+//! occluder, and one driven deep at the occluder's end turns it beyond the
+//! grid's `dθ` (hard seed 5, unlimited: the tip went 19.6 cm deep, the
+//! occluder turned 0.42 rad against the grid's ±0.2, and the belief,
+//! localised to 3 mm mid-push, lost the corner).
 
 use std::cell::RefCell;
 use std::rc::Rc;
@@ -32,9 +42,12 @@ pub(crate) struct TargetGuard {
     p_max: f64,
     dt: f64,
     marginal: Rc<RefCell<Vec<f64>>>,
+    max_depth_m: f64,
 }
 
 impl TargetGuard {
+    /// `p_max = 0` never stops a step for the target's face (only for
+    /// the depth); `max_depth_m = ∞` never for the depth.
     pub fn new(
         line: &FrontLine,
         paddle_width_m: f64,
@@ -42,6 +55,7 @@ impl TargetGuard {
         p_max: f64,
         dt: f64,
         marginal: Rc<RefCell<Vec<f64>>>,
+        max_depth_m: f64,
     ) -> Self {
         Self {
             origin: line.origin,
@@ -52,6 +66,7 @@ impl TargetGuard {
             p_max,
             dt,
             marginal,
+            max_depth_m,
         }
     }
 
@@ -78,11 +93,16 @@ impl TargetGuard {
         if depth_next <= 0.0 {
             return u;
         }
+        let (mut along, mut normal) = (u.dot(&self.e1), u.dot(&self.e2));
+        // No deeper than the limit (or than the tip is now).
+        if depth_next > self.max_depth_m && normal > 0.0 {
+            normal = ((self.max_depth_m - depth) / self.dt).clamp(0.0, normal);
+        }
+        // The motion along the line is untouched by the depth limit.
         let x_next = (next - self.origin).dot(&self.e1);
         if self.below(x_next + self.half_width) <= self.p_max {
-            return u;
+            return along * self.e1 + normal * self.e2;
         }
-        let (mut along, mut normal) = (u.dot(&self.e1), u.dot(&self.e2));
         // Into the boxes no further than the line (or than it is now).
         normal = normal.min((depth.max(0.0) - depth) / self.dt);
         if depth > 0.0 {
@@ -114,6 +134,7 @@ mod tests {
             0.05,
             0.1,
             Rc::new(RefCell::new(marginal)),
+            0.108,
         )
     }
 
@@ -158,5 +179,45 @@ mod tests {
         // Backing out is always allowed.
         let back = Vector2::new(-0.05, -0.02);
         assert_eq!(g.clip(Point2::new(-0.004, 0.36), back), back);
+    }
+
+    #[test]
+    fn the_tip_goes_no_deeper_than_the_limit() {
+        let g = guard();
+        // Left of every corner (the target's face cannot be there), 2 mm
+        // short of the 0.108 m limit, a 5 mm step into the boxes moves
+        // 2 mm deeper; the motion along the line is kept.
+        let tip = Point2::new(-0.05, 0.35 + 0.106);
+        let v = g.clip(tip, Vector2::new(-0.01, 0.05));
+        assert!((v.x + 0.01).abs() < 1e-12, "{v}");
+        assert!(((tip.y + v.y * 0.1) - (0.35 + 0.108)).abs() < 1e-12, "{v}");
+        // At the limit, no deeper; backing out and moving along are free.
+        let at = tip + v * 0.1;
+        let v = g.clip(at, Vector2::new(-0.01, 0.05));
+        assert!((v - Vector2::new(-0.01, 0.0)).norm() < 1e-12, "{v}");
+        let back = Vector2::new(0.0, -0.05);
+        assert_eq!(g.clip(at, back), back);
+        // Beyond it (a new line after a re-localisation), no deeper either.
+        let beyond = Point2::new(-0.05, 0.35 + 0.15);
+        assert_eq!(g.clip(beyond, Vector2::new(0.0, 0.05)).y, 0.0);
+    }
+
+    #[test]
+    fn an_infinite_limit_never_stops_a_step() {
+        let line = FrontLine {
+            origin: Point2::new(0.0, 0.35),
+            angle_rad: 0.0,
+        };
+        let g = TargetGuard::new(
+            &line,
+            0.01,
+            (-0.12, 0.012),
+            0.0,
+            0.1,
+            Rc::new(RefCell::new(Vec::new())),
+            f64::INFINITY,
+        );
+        let u = Vector2::new(0.05, 0.05);
+        assert_eq!(g.clip(Point2::new(0.05, 0.6), u), u);
     }
 }

@@ -220,7 +220,8 @@ pub fn run_trial_observed(
         if config.planner.seeds {
             controller = controller.with_seeds(&seeds);
         }
-        if p_max > 0.0 {
+        let max_depth_m = config.planner.max_tip_depth_m(scenario);
+        if p_max > 0.0 || max_depth_m < f64::INFINITY {
             let axis = scenario.filter.grid.s_m;
             world.set_guard(guard::TargetGuard::new(
                 &geometry.line,
@@ -229,6 +230,7 @@ pub fn run_trial_observed(
                 p_max,
                 scenario.control.dt_s,
                 shared_s.clone(),
+                max_depth_m,
             ));
         }
         let motion = (stops < relocalise.max_relocalisations)
