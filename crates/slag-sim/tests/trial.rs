@@ -1,5 +1,6 @@
 //! Box trials and experiments: determinism, resumption, thread-count
-//! independence, configuration errors.
+//! independence, configuration errors, re-localisation and the motion
+//! guard's depth limit.
 #![allow(clippy::unwrap_used)] // a failed unwrap is a failed test
 
 use std::sync::Mutex;
