@@ -2,7 +2,7 @@
 
 use nalgebra::{DMatrix, DVector};
 
-use crate::error::{Error, Result, check_finite};
+use crate::error::{Error, Result, check_finite, check_len};
 
 /// The Jacobian of `f` at `x` by central differences, with a step of
 /// `∛ε · max(1, |xⱼ|)` per component (optimal for central differences in
@@ -23,6 +23,12 @@ pub fn finite_difference_jacobian(
         xp[j] = x[j] - h;
         let fm = f(&xp)?;
         xp[j] = x[j];
+        // A function whose output length changes with its input has no
+        // Jacobian: name it rather than let the subtraction panic.
+        let expected = rows.unwrap_or(fp.len());
+        for got in [fp.len(), fm.len()] {
+            check_len(&format!("{what}: output length"), expected, got)?;
+        }
         let column = (fp - fm) / (2.0 * h);
         rows = Some(column.len());
         columns.push(column);

@@ -4,7 +4,7 @@ use nalgebra::DVector;
 use rand::RngCore;
 
 use crate::belief::{BayesFilter, Belief, Transition};
-use crate::error::{Error, Result};
+use crate::error::{Error, Result, check_len};
 use crate::model::{Dynamics, Goal, Observation, StateLayout};
 use crate::planner::PlannerSettings;
 use crate::planner::solve::{DirTranRequest, DirTranSolution, solve_dirtran};
@@ -84,12 +84,22 @@ pub fn goal_probability<B: Belief, G: Goal + ?Sized>(
     known: &[f64],
     radius: f64,
 ) -> Result<f64> {
+    check_len("known state", layout.known, known.len())?;
+    check_len("belief dimension", layout.uncertain, belief.dim())?;
     let mut x = DVector::zeros(layout.dim());
     x.as_mut_slice()[..layout.known].copy_from_slice(known);
     let mut failure = None;
     let r2 = radius * radius;
     let mass = belief.mass_where(&mut |w| {
         if failure.is_some() {
+            return false;
+        }
+        if w.len() != layout.uncertain {
+            failure = Some(Error::dimension(
+                "state visited by the belief's mass_where",
+                layout.uncertain,
+                w.len(),
+            ));
             return false;
         }
         x.as_mut_slice()[layout.known..].copy_from_slice(w);
