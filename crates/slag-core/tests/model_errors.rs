@@ -53,7 +53,14 @@ fn an_output_whose_length_changes_between_columns_is_named() {
     })
     .expect_err("the columns have different lengths");
     assert!(
-        matches!(err, Error::DimensionMismatch { expected: 2, got: 3, .. }),
+        matches!(
+            err,
+            Error::DimensionMismatch {
+                expected: 2,
+                got: 3,
+                ..
+            }
+        ),
         "{err:?}"
     );
 }
