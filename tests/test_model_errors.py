@@ -116,3 +116,40 @@ def test_bad_model_definitions_and_settings_raise_config_error():
 def test_degenerate_belief_raises_belief_error():
     with pytest.raises(slag.BeliefError):
         slag.HistogramBelief([0.0], [1.0], [3], probabilities=np.zeros(3))
+
+
+@pytest.mark.parametrize(
+    "field, value",
+    [
+        ("uncertain_dim", 0),
+        ("action_dim", 0),
+        ("observation_dim", 0),
+        ("goal_dim", 0),
+        ("known_dim", -1),
+        ("action_dim", 2**62),
+    ],
+)
+def test_an_empty_or_huge_model_dimension_names_the_field(field, value):
+    # Zero-sized actions or states made the bindings split arrays into
+    # empty rows (a Rust panic, which Python's `except Exception` does not
+    # catch); a huge one overflowed an allocation.
+    model = type("Broken", (StepEdge,), {field: value})()
+    initial = np.zeros((4, 0)) if field == "action_dim" and value == 0 else None
+    with pytest.raises(slag.ConfigError, match=f"model.{field}"):
+        slag.solve_dirtran(model, SAMPLES, horizon=5, initial_actions=initial)
+
+
+def test_a_model_with_no_known_part_is_accepted():
+    # known_dim = 0 is a valid layout (the whole state uncertain); with the
+    # step edge's two-component arrays it then fails on the shapes, as a
+    # dimension error, not on the declaration.
+    model = type("AllUncertain", (StepEdge,), {"known_dim": 0})()
+    with pytest.raises(slag.DimensionError):
+        slag.solve_dirtran(model, SAMPLES, horizon=5)
+
+
+def test_a_non_finite_solver_setting_names_it():
+    # Settings dicts are read through JSON, which has no NaN: the value is
+    # named rather than read as a missing (null) one.
+    with pytest.raises(slag.ConfigError, match="max_trust_radius.*not a finite number"):
+        slag.solve_dirtran(StepEdge(), SAMPLES, horizon=5, sqp={"max_trust_radius": float("nan")})

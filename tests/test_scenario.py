@@ -45,6 +45,20 @@ def test_patch_keeps_the_other_defaults():
     assert config.patched({"planner": {"action_repeat": 2}}).to_dict()["planner"]["controller"]["max_updates"] == 30
 
 
+def test_an_infinite_setting_round_trips_and_a_nan_names_its_field():
+    # `max_tip_depth_m = inf` is the documented "no limit" (TOML has inf;
+    # the Python patch and dict used to pass through JSON, which has not).
+    config = slag.Config({"planner": {"max_tip_depth_m": float("inf")}})
+    assert config.to_dict()["planner"]["max_tip_depth_m"] == float("inf")
+    assert slag.Config(config.to_dict()) == config
+    assert slag.Config.from_toml("[planner]\nmax_tip_depth_m = inf\n") == config
+    assert config != slag.Config()
+    with pytest.raises(slag.ConfigError, match=r"planner\.max_tip_depth_m"):
+        slag.Config({"planner": {"max_tip_depth_m": float("nan")}})
+    with pytest.raises(slag.ConfigError, match=r"planner\.max_tip_depth_m"):
+        slag.Config({"planner": {"max_tip_depth_m": np.float64("-inf")}})
+
+
 def test_load_from_file(short_config_file):
     config = slag.Config.load(short_config_file)
     assert config.to_dict()["planner"]["controller"]["max_updates"] == 30

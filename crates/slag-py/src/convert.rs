@@ -154,9 +154,13 @@ pub fn to_json(obj: &Bound<'_, PyAny>, path: &str) -> PyResult<serde_json::Value
         return Ok(Value::from(obj.extract::<u64>()?));
     }
     if let Ok(f) = obj.cast::<PyFloat>() {
-        return Ok(serde_json::Number::from_f64(f.value())
+        // JSON has no NaN or infinity: name the value rather than pass on
+        // a null that reads as a missing one.
+        return serde_json::Number::from_f64(f.value())
             .map(Value::Number)
-            .unwrap_or(Value::Null));
+            .ok_or_else(|| {
+                ConfigError::new_err(format!("`{path}`: {} is not a finite number", f.value()))
+            });
     }
     if let Ok(s) = obj.cast::<PyString>() {
         return Ok(Value::String(s.to_str()?.to_string()));
@@ -167,11 +171,7 @@ pub fn to_json(obj: &Bound<'_, PyAny>, path: &str) -> PyResult<serde_json::Value
             let key: String = k.extract().map_err(|_| {
                 ConfigError::new_err(format!("`{path}`: keys must be strings, got {k:?}"))
             })?;
-            let sub = if path.is_empty() {
-                key.clone()
-            } else {
-                format!("{path}.{key}")
-            };
+            let sub = child_path(path, &key);
             map.insert(key, to_json(&v, &sub)?);
         }
         return Ok(Value::Object(map));
@@ -223,6 +223,34 @@ pub fn from_json<'py>(py: Python<'py>, value: &serde_json::Value) -> PyResult<Bo
     }
 }
 
+/// A TOML value as a Python value (tables as dicts). Unlike JSON, TOML
+/// keeps `inf` and `nan`, so a configuration reads back as it was.
+pub fn from_toml<'py>(py: Python<'py>, value: &toml::Value) -> PyResult<Bound<'py, PyAny>> {
+    use pyo3::IntoPyObjectExt;
+    use toml::Value;
+    match value {
+        Value::String(s) => s.into_bound_py_any(py),
+        Value::Integer(i) => i.into_bound_py_any(py),
+        Value::Float(f) => f.into_bound_py_any(py),
+        Value::Boolean(b) => b.into_bound_py_any(py),
+        Value::Datetime(d) => d.to_string().into_bound_py_any(py),
+        Value::Array(items) => {
+            let list = PyList::empty(py);
+            for v in items {
+                list.append(from_toml(py, v)?)?;
+            }
+            Ok(list.into_any())
+        }
+        Value::Table(map) => {
+            let dict = PyDict::new(py);
+            for (k, v) in map {
+                dict.set_item(k, from_toml(py, v)?)?;
+            }
+            Ok(dict.into_any())
+        }
+    }
+}
+
 /// Deserialises settings of type `T` from a Python dict (or `None` for
 /// the defaults): missing keys keep their defaults, unknown keys and bad
 /// types are a [`ConfigError`] naming them.
@@ -259,11 +287,49 @@ pub fn to_python<'py, T: serde::Serialize>(
     from_json(py, &json)
 }
 
+/// `path.key` (or `key` at the top).
+fn child_path(path: &str, key: &str) -> String {
+    if path.is_empty() {
+        key.to_string()
+    } else {
+        format!("{path}.{key}")
+    }
+}
+
 /// A Python dict as a TOML table (for a configuration patch); `None`
-/// values are an error naming the key (TOML has no null).
+/// values are an error naming the key (TOML has no null). Floats go
+/// straight to TOML, which has `inf` and `nan` (JSON has neither): a patch
+/// `{"planner": {"max_tip_depth_m": float("inf")}}` means what the TOML
+/// `max_tip_depth_m = inf` means, and a NaN reaches the configuration's
+/// validation, which names its field.
 pub fn to_toml(obj: &Bound<'_, PyAny>, path: &str) -> PyResult<toml::Value> {
-    let json = to_json(obj, path)?;
-    json_to_toml(&json, path)
+    if let Ok(f) = obj.cast::<PyFloat>() {
+        return Ok(toml::Value::Float(f.value()));
+    }
+    if let Ok(d) = obj.cast::<PyDict>() {
+        let mut table = toml::Table::new();
+        for (k, v) in d.iter() {
+            let key: String = k.extract().map_err(|_| {
+                ConfigError::new_err(format!("`{path}`: keys must be strings, got {k:?}"))
+            })?;
+            let sub = child_path(path, &key);
+            table.insert(key, to_toml(&v, &sub)?);
+        }
+        return Ok(toml::Value::Table(table));
+    }
+    if obj.is_instance_of::<PyList>() || obj.is_instance_of::<PyTuple>() {
+        let items: PyResult<Vec<toml::Value>> = obj
+            .try_iter()?
+            .enumerate()
+            .map(|(i, v)| to_toml(&v?, &format!("{path}[{i}]")))
+            .collect();
+        return Ok(toml::Value::Array(items?));
+    }
+    if !obj.is_instance_of::<PyString>() && obj.hasattr("tolist")? {
+        return to_toml(&obj.call_method0("tolist")?, path);
+    }
+    // None, bool, int, str, or a type no configuration holds.
+    json_to_toml(&to_json(obj, path)?, path)
 }
 
 fn json_to_toml(value: &serde_json::Value, path: &str) -> PyResult<toml::Value> {
@@ -290,12 +356,7 @@ fn json_to_toml(value: &serde_json::Value, path: &str) -> PyResult<toml::Value> 
         Value::Object(map) => {
             let mut table = toml::Table::new();
             for (k, v) in map {
-                let sub = if path.is_empty() {
-                    k.clone()
-                } else {
-                    format!("{path}.{k}")
-                };
-                table.insert(k.clone(), json_to_toml(v, &sub)?);
+                table.insert(k.clone(), json_to_toml(v, &child_path(path, k))?);
             }
             toml::Value::Table(table)
         }

@@ -3,7 +3,8 @@
 //!
 //! A Python model is any object with:
 //! * `known_dim`, `uncertain_dim`, `action_dim`, `observation_dim`,
-//!   `goal_dim` (ints) and `noise_covariance` (a `(p, p)` array);
+//!   `goal_dim` (ints, each at least 1 but `known_dim`, which may be 0)
+//!   and `noise_covariance` (a `(p, p)` array);
 //! * `step(x, u) -> (n,)`, `observe(x) -> (p,)`, `goal(x) -> (d,)`;
 //! * optionally `action_bounds = (lower, upper)`, and the derivatives
 //!   `dynamics_jacobians(x, u) -> (A (n, n), B (n, m))`,
@@ -60,10 +61,23 @@ pub struct PyModel {
     goal_jacobian: Option<Py<PyAny>>,
 }
 
-fn dim_attr(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<usize> {
-    obj.getattr(name)
+/// The largest dimension a Python model may declare: far beyond any
+/// planning problem, and small enough that the vectors and matrices sized
+/// by it (and sums of two of them) cannot overflow.
+const MAX_DIM: usize = 1 << 20;
+
+/// A dimension attribute, an int in `[min, MAX_DIM]`.
+fn dim_attr(obj: &Bound<'_, PyAny>, name: &str, min: usize) -> PyResult<usize> {
+    let need = || format!("model.{name}: need an int in [{min}, {MAX_DIM}]");
+    let value = obj
+        .getattr(name)
         .and_then(|v| v.extract::<usize>())
-        .map_err(|e| ConfigError::new_err(format!("model.{name}: need a non-negative int ({e})")))
+        .map_err(|e| ConfigError::new_err(format!("{} ({e})", need())))?;
+    if (min..=MAX_DIM).contains(&value) {
+        Ok(value)
+    } else {
+        Err(ConfigError::new_err(format!("{}, got {value}", need())))
+    }
 }
 
 fn method(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Py<PyAny>> {
@@ -89,11 +103,13 @@ fn optional_method(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Option<Py<PyA
 impl PyModel {
     /// Reads the model's dimensions, bounds and noise, and looks up its methods.
     pub fn from_object(obj: &Bound<'_, PyAny>) -> PyResult<Self> {
-        let known = dim_attr(obj, "known_dim")?;
-        let uncertain = dim_attr(obj, "uncertain_dim")?;
-        let action_dim = dim_attr(obj, "action_dim")?;
-        let observation_dim = dim_attr(obj, "observation_dim")?;
-        let goal_dim = dim_attr(obj, "goal_dim")?;
+        // Only the known part may be empty (a problem whose whole state is
+        // uncertain); an empty action, observation or goal is no problem.
+        let known = dim_attr(obj, "known_dim", 0)?;
+        let uncertain = dim_attr(obj, "uncertain_dim", 1)?;
+        let action_dim = dim_attr(obj, "action_dim", 1)?;
+        let observation_dim = dim_attr(obj, "observation_dim", 1)?;
+        let goal_dim = dim_attr(obj, "goal_dim", 1)?;
         let bounds = if obj.hasattr("action_bounds")? && !obj.getattr("action_bounds")?.is_none() {
             let (lo, hi): (Bound<'_, PyAny>, Bound<'_, PyAny>) = obj
                 .getattr("action_bounds")?

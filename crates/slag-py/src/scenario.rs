@@ -16,7 +16,7 @@ use slag_sim::trial::{
     TrialConfig, TrialResult as SimTrialResult, TrialSummary, run_trial as sim_run_trial,
 };
 
-use crate::convert::{rows_array, to_python, to_toml, vector};
+use crate::convert::{from_toml, rows_array, to_python, to_toml, vector};
 use crate::errors::{
     ConfigError, DimensionError, Failure, PyResultOf, SlagError, guarded, without_gil,
 };
@@ -107,9 +107,9 @@ impl Config {
     /// The whole configuration as a nested dict (every field that is set:
     /// as in TOML, an unset optional field is left out).
     fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        let table = toml::Table::try_from(&self.inner)
+        let table = toml::Value::try_from(&self.inner)
             .map_err(|e| SlagError::new_err(format!("cannot convert the configuration: {e}")))?;
-        to_python(py, &table)
+        from_toml(py, &table)
     }
 
     /// A copy with `patch` merged in (validated).
