@@ -261,7 +261,7 @@ fn run(cli: Cli) -> Result<()> {
                 jobs,
                 out: out.clone(),
             };
-            let bar = progress_bar(plan.contingencies.len() as u64 * trials);
+            let bar = progress_bar((plan.contingencies.len() as u64).saturating_mul(trials));
             let outcome = run_experiment(&plan, &Bar(bar.clone()));
             bar.finish_and_clear();
             let all = outcome?;

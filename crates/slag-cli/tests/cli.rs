@@ -19,6 +19,24 @@ fn bad_arguments_fail_with_a_message() {
     let out = slag(&["experiment"]);
     assert!(!out.status.success(), "--out is required");
     assert!(String::from_utf8_lossy(&out.stderr).contains("--out"));
+    // More trials than one experiment runs: refused before anything is
+    // written (the work list would have been built up front).
+    let dir = std::env::temp_dir().join(format!("slag-cli-trials-{}", std::process::id()));
+    let out = slag(&[
+        "experiment",
+        "--trials",
+        "10000000000000",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(!out.status.success());
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        stderr.contains("trials") && stderr.contains("1000000"),
+        "{stderr}"
+    );
+    assert!(!dir.join("trials").exists(), "nothing ran");
+    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]

@@ -149,7 +149,9 @@ impl Laser {
             .map(|r| {
                 let z: f64 = StandardNormal.sample(rng);
                 if *r < max {
-                    (r + sigma * z).clamp(0.0, max)
+                    // (`max`/`min`, not `clamp`, which panics on a
+                    // negative `max` from settings never validated.)
+                    (r + sigma * z).max(0.0).min(max)
                 } else {
                     max
                 }

@@ -90,6 +90,12 @@ impl Grid {
                     format!("need lower < upper, got [{lo}, {hi}]"),
                 ));
             }
+            if !(hi - lo).is_finite() {
+                return Err(Error::invalid(
+                    format!("grid bounds[{j}]"),
+                    format!("the width upper − lower of [{lo}, {hi}] is not a finite number"),
+                ));
+            }
             if n == 0 {
                 return Err(Error::invalid(
                     format!("grid bins[{j}]"),
@@ -104,6 +110,17 @@ impl Grid {
             cells = cells.checked_mul(bins[j]).ok_or_else(|| {
                 Error::invalid("grid bins", "the cell count overflows the address space")
             })?;
+        }
+        // The filter keeps every cell's centre (`cells × d` values), which
+        // Rust cannot allocate beyond `isize::MAX` bytes (it would panic).
+        let bytes = cells
+            .checked_mul(d)
+            .and_then(|v| v.checked_mul(std::mem::size_of::<f64>()));
+        if bytes.is_none_or(|b| b > isize::MAX as usize) {
+            return Err(Error::invalid(
+                "grid bins",
+                format!("{cells} cells of {d} coordinates are more than memory can address"),
+            ));
         }
         let widths = (0..d)
             .map(|j| (upper[j] - lower[j]) / bins[j] as f64)
@@ -308,6 +325,12 @@ mod tests {
         assert!(Grid::new(vec![0.0], vec![1.0, 2.0], vec![2]).is_err());
         assert!(Grid::new(vec![], vec![], vec![]).is_err());
         assert!(Grid::new(vec![0.0; 8], vec![1.0; 8], vec![usize::MAX / 4; 8]).is_err());
+        // A cell count that fits usize but whose centres no allocation can
+        // hold, and a width beyond f64: errors, not panics later.
+        let bad = Grid::new(vec![0.0; 2], vec![1.0; 2], vec![1 << 31, 1 << 31]).unwrap_err();
+        assert!(bad.to_string().contains("grid bins"), "{bad}");
+        let bad = Grid::new(vec![-1e308], vec![1e308], vec![2]).unwrap_err();
+        assert!(bad.to_string().contains("bounds[0]"), "{bad}");
     }
 
     #[test]

@@ -47,13 +47,15 @@ impl ActionBounds {
         Ok(())
     }
 
-    /// `u` clipped into the bounds.
+    /// `u` clipped into the bounds (bounds that [`ActionBounds::validate`]
+    /// would refuse do not panic: `lower > upper` gives `upper`, a NaN
+    /// bound is ignored).
     pub fn clip(&self, u: &DVector<f64>) -> DVector<f64> {
         DVector::from_iterator(
             u.len(),
             u.iter()
                 .zip(self.lower.iter().zip(&self.upper))
-                .map(|(v, (lo, hi))| v.clamp(*lo, *hi)),
+                .map(|(v, (lo, hi))| v.max(*lo).min(*hi)),
         )
     }
 }

@@ -77,6 +77,17 @@ impl Interval {
                 format!("min ({}) is greater than max ({})", self.min, self.max),
             ));
         }
+        // Sampling draws `min + (max − min)·u`: a width beyond f64 (e.g.
+        // [-1e308, 1e308]) would make rand panic.
+        if !(self.max - self.min).is_finite() {
+            return Err(SimError::invalid_config(
+                field,
+                format!(
+                    "the width max − min of [{}, {}] is not a finite number",
+                    self.min, self.max
+                ),
+            ));
+        }
         Ok(())
     }
 
@@ -163,6 +174,10 @@ mod tests {
         );
         let err = Interval::new(2.0, 1.0).check("a.b");
         assert_eq!(err.err().as_ref().and_then(SimError::field), Some("a.b"));
+        // Both ends finite, the width not: refused before sampling panics.
+        let err = Interval::new(-1e308, 1e308).check("a.b");
+        assert_eq!(err.err().as_ref().and_then(SimError::field), Some("a.b"));
+        assert!(Interval::new(-1e307, 1e307).check("a.b").is_ok());
     }
 
     #[test]

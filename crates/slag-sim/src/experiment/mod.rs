@@ -51,13 +51,17 @@ pub struct ExperimentPlan {
     pub config: TrialConfig,
     /// The contingencies, in order.
     pub contingencies: Vec<Contingency>,
-    /// Seeds `0..trials` for each contingency.
+    /// Seeds `0..trials` for each contingency (at most [`MAX_TRIALS`]).
     pub trials: u64,
     /// Worker threads (≥ 1).
     pub jobs: usize,
     /// The output directory.
     pub out: PathBuf,
 }
+
+/// The most trials per contingency one experiment runs: a million box
+/// trials are months of CPU time, and the work list is built up front.
+pub const MAX_TRIALS: u64 = 1_000_000;
 
 /// Progress reports from [`run_experiment`].
 pub trait Progress: Sync {
@@ -110,6 +114,12 @@ pub fn run_experiment(
     plan.config.validate()?;
     if plan.jobs == 0 {
         return Err(SimError::invalid_config("jobs", "need at least one worker"));
+    }
+    if plan.trials > MAX_TRIALS {
+        return Err(SimError::invalid_config(
+            "trials",
+            format!("at most {MAX_TRIALS} per contingency, got {}", plan.trials),
+        ));
     }
     let config_path = plan.out.join("config.json");
     check_same_config(&config_path, &plan.config)?;
