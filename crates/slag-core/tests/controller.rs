@@ -616,3 +616,33 @@ fn every_update_goal_test_ends_the_plan_after_the_goal_is_reached() {
     assert!(reached > 0, "no plan reached the goal");
     assert!(paper_ran_on > 0, "between plans, no plan ran past the goal");
 }
+
+#[test]
+fn nominal_beliefs_of_a_solve_that_does_not_fit_are_a_typed_error() {
+    let filter = step_edge::histogram_filter().unwrap();
+    let mut settings = trial_settings().planner;
+    settings.horizon = 4;
+    let planner = Planner::new(&StepEdge, &StepEdge, &StepEdge, &filter, settings).unwrap();
+    let prior = step_edge::histogram_prior().unwrap();
+    let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(1);
+    let samples = planner
+        .draw_samples(&prior, &[step_edge::START], &mut rng)
+        .unwrap();
+    let plan = planner
+        .create_plan(&prior, samples, None, 0.01, 0.5, false)
+        .unwrap();
+    let solve = plan.chosen_solve();
+    let nominal = planner.nominal_beliefs(&prior, solve).unwrap();
+    assert_eq!(nominal.len(), solve.actions.len() + 1);
+    // A trajectory one knot short of its actions (a solve edited, or from
+    // another problem): named, where it used to index past the end.
+    let mut short = solve.clone();
+    short.evaluation.states[0].pop();
+    let err = planner.nominal_beliefs(&prior, &short).unwrap_err();
+    assert!(matches!(err, Error::DimensionMismatch { .. }), "{err:?}");
+    assert!(err.to_string().contains("knots"), "{err}");
+    let mut none = solve.clone();
+    none.evaluation.states.clear();
+    let err = planner.nominal_beliefs(&prior, &none).unwrap_err();
+    assert!(err.to_string().contains("solve"), "{err}");
+}

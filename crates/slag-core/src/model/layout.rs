@@ -42,11 +42,17 @@ impl StateLayout {
     }
 
     /// The known part of `x`.
+    ///
+    /// # Panics
+    /// As slice indexing does, if `x` is shorter than the known part.
     pub fn known_part<'a>(&self, x: &'a [f64]) -> &'a [f64] {
         &x[..self.known]
     }
 
     /// The uncertain part of `x`.
+    ///
+    /// # Panics
+    /// As slice indexing does, if `x` is shorter than the known part.
     pub fn uncertain_part<'a>(&self, x: &'a [f64]) -> &'a [f64] {
         &x[self.known..]
     }

@@ -56,6 +56,10 @@ pub struct Plan<B> {
 
 impl<B> Plan<B> {
     /// The executed solve.
+    ///
+    /// # Panics
+    /// If `chosen` is not an index into `solves` (never for a plan
+    /// [`Planner::create_plan`] made).
     pub fn chosen_solve(&self) -> &DirTranSolution {
         &self.solves[self.chosen]
     }
@@ -208,7 +212,24 @@ where
         solve: &DirTranSolution,
     ) -> Result<Vec<F::Belief>> {
         let layout = self.dynamics.layout();
-        let hyp = &solve.evaluation.states[0];
+        // (`solve` may come from elsewhere: check it fits before indexing.)
+        let hyp = solve
+            .evaluation
+            .states
+            .first()
+            .ok_or_else(|| Error::invalid("solve", "its evaluation holds no trajectory"))?;
+        check_len(
+            "knots of the solve's hypothesis trajectory (actions + 1)",
+            solve.actions.len() + 1,
+            hyp.len(),
+        )?;
+        for x in hyp {
+            check_len(
+                "state of the solve's hypothesis trajectory",
+                layout.dim(),
+                x.len(),
+            )?;
+        }
         let mut beliefs = Vec::with_capacity(hyp.len());
         beliefs.push(belief.clone());
         for (t, u) in solve.actions.iter().enumerate() {

@@ -169,6 +169,10 @@ where
     }
 
     /// `x^i_t` read from `y` (`t = 0` gives the sample).
+    ///
+    /// # Panics
+    /// As slice indexing does, if `i`, `t` or `y` is out of the problem's
+    /// range (`i < k`, `t < T`, `y` of [`NonlinearProgram::num_variables`](crate::nlp::NonlinearProgram::num_variables)).
     pub fn state(&self, y: &[f64], i: usize, t: usize) -> DVector<f64> {
         if t == 0 {
             self.samples[i].clone()
@@ -179,6 +183,9 @@ where
     }
 
     /// `u_t` read from `y`.
+    ///
+    /// # Panics
+    /// As [`DirectTranscription::state`] (`t < T − 1`).
     pub fn action(&self, y: &[f64], t: usize) -> DVector<f64> {
         let s = self.u_index(t);
         DVector::from_column_slice(&y[s..s + self.m])
@@ -197,6 +204,9 @@ where
     }
 
     /// `ln w^i_t` read from `y`.
+    ///
+    /// # Panics
+    /// As [`DirectTranscription::state`].
     pub fn log_weight(&self, y: &[f64], i: usize, t: usize) -> f64 {
         let v = self.weight_var(y, i, t);
         match self.form {
