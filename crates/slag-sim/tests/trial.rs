@@ -367,6 +367,39 @@ fn resuming_with_another_configuration_is_an_error() {
             .contains("lacks `planner.action_repeat`: written by an older version"),
         "{err}"
     );
+    // No depth limit (`inf`) is another configuration than the default
+    // (unset: the grid's depth); serde_json alone wrote both as `null`, and
+    // the first resumed the second's trials.
+    std::fs::write(dir.join("config.json"), &written).unwrap();
+    let mut unlimited = config.clone();
+    unlimited.planner.max_tip_depth_m = Some(f64::INFINITY);
+    let err = run_experiment(&plan(&unlimited), &Count::default()).unwrap_err();
+    assert!(err.to_string().contains("planner.max_tip_depth_m"), "{err}");
+    let _ = std::fs::remove_dir_all(&dir);
+    run_experiment(&plan(&unlimited), &Count::default()).unwrap();
+    let record: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("config.json")).unwrap()).unwrap();
+    assert_eq!(record["planner"]["max_tip_depth_m"], "inf");
+    let count = Count::default();
+    run_experiment(&plan(&unlimited), &count).unwrap();
+    assert_eq!(
+        *count.cached.lock().unwrap(),
+        1,
+        "the same configuration resumes"
+    );
+    assert!(run_experiment(&plan(&config), &Count::default()).is_err());
+    // A file of the version before, with `null` for the unset setting,
+    // still resumes the default.
+    let mut before: serde_json::Value = serde_json::from_str(&written).unwrap();
+    before["planner"]["max_tip_depth_m"] = serde_json::Value::Null;
+    std::fs::write(dir.join("config.json"), before.to_string()).unwrap();
+    let count = Count::default();
+    run_experiment(&plan(&config), &count).unwrap();
+    assert_eq!(
+        *count.cached.lock().unwrap(),
+        1,
+        "accepted as the default's"
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }
 

@@ -8,12 +8,15 @@
 //!   them;
 //! * `traces/<contingency>-<seed>.json`: the per-update localisation error
 //!   and `Θ` of each trial (for the figure);
-//! * `summary.json`, `trials.csv`, `summary.md`: written by [`summarise`].
+//! * `summary.json`, `trials.csv`, `summary.md`: written by [`summarise`];
+//! * `config.json`: the configuration (see [`config_record`]), which a
+//!   re-run must match.
 //!
 //! Results are independent of the number of worker threads: each trial is
 //! a pure function of its configuration and seed, and the summary orders
 //! trials by contingency and seed.
 
+pub mod config_record;
 mod summary;
 
 pub use summary::{ContingencySummary, ExperimentSummary, summarise};
@@ -122,8 +125,12 @@ pub fn run_experiment(
         ));
     }
     let config_path = plan.out.join("config.json");
-    check_same_config(&config_path, &plan.config)?;
-    write_json_atomic(&config_path, &plan.config)?;
+    let record = config_record::to_record(&plan.config).map_err(|e| SimError::Io {
+        path: config_path.display().to_string(),
+        reason: format!("cannot write the configuration: {e}"),
+    })?;
+    check_same_config(&config_path, &record)?;
+    write_json_atomic(&config_path, &record)?;
     let work: Vec<(Contingency, u64)> = plan
         .contingencies
         .iter()
@@ -182,7 +189,7 @@ pub fn run_experiment(
 /// resuming would mix the two. Both are compared as the JSON
 /// `write_json_atomic` writes, so equal configurations compare equal
 /// whatever the float parser.
-fn check_same_config(path: &Path, config: &TrialConfig) -> Result<(), SimError> {
+fn check_same_config(path: &Path, new: &serde_json::Value) -> Result<(), SimError> {
     let old = match std::fs::read_to_string(path) {
         Ok(text) => text,
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(()),
@@ -198,9 +205,9 @@ fn check_same_config(path: &Path, config: &TrialConfig) -> Result<(), SimError> 
         reason: e.to_string(),
     };
     let old: serde_json::Value = serde_json::from_str(&old).map_err(io)?;
-    let new = serde_json::to_string_pretty(config).map_err(io)?;
-    let new: serde_json::Value = serde_json::from_str(&new).map_err(io)?;
-    match first_difference(&old, &new, String::new()) {
+    // (An earlier version's `null` for an unset setting is no setting.)
+    let old = config_record::without_nulls(old);
+    match first_difference(&old, new, String::new()) {
         None => Ok(()),
         Some(difference) => Err(SimError::invalid_config(
             "out",

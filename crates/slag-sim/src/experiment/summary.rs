@@ -29,7 +29,9 @@ pub struct ContingencySummary {
 /// The whole experiment (`summary.json`).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ExperimentSummary {
-    /// The configuration every trial ran with.
+    /// The configuration every trial ran with (written as
+    /// [`config_record`](super::config_record) says).
+    #[serde(with = "super::config_record")]
     pub config: TrialConfig,
     /// Per contingency (`"easy"`, `"hard"`).
     pub contingencies: BTreeMap<String, ContingencySummary>,
