@@ -5,8 +5,10 @@
 #![allow(clippy::unwrap_used)] // tests fail loudly by design
 
 use nalgebra::{DMatrix, DVector, dvector};
-use slag_core::belief::{HistogramBelief, ParticleBelief};
-use slag_core::domains::step_edge::{self, BeliefKind, StepEdge, run_trial, trial_settings};
+use slag_core::belief::{HistogramBelief, HistogramFilter, ParticleBelief};
+use slag_core::domains::step_edge::{
+    self, BeliefKind, StepEdge, StepEdgeTracking, run_trial, trial_settings,
+};
 use slag_core::model::{ActionBounds, Dynamics, Observation, StateLayout};
 use slag_core::nlp::SqpStatus;
 use slag_core::planner::{
@@ -267,11 +269,18 @@ fn nan_from_a_user_model_is_a_typed_error_not_a_plan() {
     assert!(err.to_string().contains("dynamics"), "{err}");
 }
 
-#[test]
-fn unreachable_goal_falls_back_to_an_information_plan_and_says_so() {
+type StepEdgePlanner<'a> =
+    Planner<'a, StepEdge, StepEdge, StepEdge, HistogramFilter<StepEdgeTracking>>;
+
+/// Calls `check` with a step-edge planner of `horizon` knots, the prior and
+/// the plan made from it at the start (samples of seed 1).
+fn with_first_plan(
+    horizon: usize,
+    check: impl FnOnce(&StepEdgePlanner<'_>, &HistogramBelief, Plan<HistogramBelief>),
+) {
     let filter = step_edge::histogram_filter().unwrap();
     let mut settings = trial_settings().planner;
-    settings.horizon = 3; // two steps of at most 0.05: the edges are ≥ 0.1 away
+    settings.horizon = horizon;
     let planner = Planner::new(&StepEdge, &StepEdge, &StepEdge, &filter, settings).unwrap();
     let prior = step_edge::histogram_prior().unwrap();
     let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(1);
@@ -281,14 +290,22 @@ fn unreachable_goal_falls_back_to_an_information_plan_and_says_so() {
     let plan = planner
         .create_plan(&prior, samples, None, 0.01, 0.5, false)
         .unwrap();
-    assert_ne!(
-        plan.solves[0].sqp.status,
-        SqpStatus::Converged,
-        "an unreachable goal cannot converge"
-    );
-    assert!(plan.solves[0].goal_error > 0.05);
-    assert_eq!(plan.solves.len(), 2);
-    assert!(!plan.goal_directed());
+    check(&planner, &prior, plan);
+}
+
+#[test]
+fn unreachable_goal_falls_back_to_an_information_plan_and_says_so() {
+    // Two steps of at most 0.05: the edges are ≥ 0.1 away.
+    with_first_plan(3, |_, _, plan| {
+        assert_ne!(
+            plan.solves[0].sqp.status,
+            SqpStatus::Converged,
+            "an unreachable goal cannot converge"
+        );
+        assert!(plan.solves[0].goal_error > 0.05);
+        assert_eq!(plan.solves.len(), 2);
+        assert!(!plan.goal_directed());
+    });
 }
 
 #[test]
@@ -619,30 +636,20 @@ fn every_update_goal_test_ends_the_plan_after_the_goal_is_reached() {
 
 #[test]
 fn nominal_beliefs_of_a_solve_that_does_not_fit_are_a_typed_error() {
-    let filter = step_edge::histogram_filter().unwrap();
-    let mut settings = trial_settings().planner;
-    settings.horizon = 4;
-    let planner = Planner::new(&StepEdge, &StepEdge, &StepEdge, &filter, settings).unwrap();
-    let prior = step_edge::histogram_prior().unwrap();
-    let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(1);
-    let samples = planner
-        .draw_samples(&prior, &[step_edge::START], &mut rng)
-        .unwrap();
-    let plan = planner
-        .create_plan(&prior, samples, None, 0.01, 0.5, false)
-        .unwrap();
-    let solve = plan.chosen_solve();
-    let nominal = planner.nominal_beliefs(&prior, solve).unwrap();
-    assert_eq!(nominal.len(), solve.actions.len() + 1);
-    // A trajectory one knot short of its actions (a solve edited, or from
-    // another problem): named, where it used to index past the end.
-    let mut short = solve.clone();
-    short.evaluation.states[0].pop();
-    let err = planner.nominal_beliefs(&prior, &short).unwrap_err();
-    assert!(matches!(err, Error::DimensionMismatch { .. }), "{err:?}");
-    assert!(err.to_string().contains("knots"), "{err}");
-    let mut none = solve.clone();
-    none.evaluation.states.clear();
-    let err = planner.nominal_beliefs(&prior, &none).unwrap_err();
-    assert!(err.to_string().contains("solve"), "{err}");
+    with_first_plan(4, |planner, prior, plan| {
+        let solve = plan.chosen_solve();
+        let nominal = planner.nominal_beliefs(prior, solve).unwrap();
+        assert_eq!(nominal.len(), solve.actions.len() + 1);
+        // A trajectory one knot short of its actions (a solve edited, or from
+        // another problem): named, where it used to index past the end.
+        let mut short = solve.clone();
+        short.evaluation.states[0].pop();
+        let err = planner.nominal_beliefs(prior, &short).unwrap_err();
+        assert!(matches!(err, Error::DimensionMismatch { .. }), "{err:?}");
+        assert!(err.to_string().contains("knots"), "{err}");
+        let mut none = solve.clone();
+        none.evaluation.states.clear();
+        let err = planner.nominal_beliefs(prior, &none).unwrap_err();
+        assert!(err.to_string().contains("solve"), "{err}");
+    });
 }
