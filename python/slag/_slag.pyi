@@ -2,7 +2,7 @@
 
 from collections.abc import Callable, Sequence
 from os import PathLike
-from typing import Any, Literal
+from typing import Any, Literal, Protocol
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -190,7 +190,30 @@ class ParticleBelief:
     def ball_probability(self, centre: ArrayLike, radius: float) -> float: ...
     def __len__(self) -> int: ...
 
-Model = Any  # a StepEdgeModel, or an object as described in slag.models docs
+class ModelProtocol(Protocol):
+    """What a model written in Python provides (``examples/step_edge.py``
+    is one).
+
+    Dimensions are ints of at least 1, but ``known_dim``, which may be 0;
+    anything else is a ``ConfigError`` naming ``model.<field>``. Optional,
+    with finite differences when absent or ``None``: ``action_bounds =
+    (lower, upper)``, ``dynamics_jacobians(x, u) -> (A (n, n), B (n, m))``,
+    ``observation_jacobian(x) -> (p, n)``,
+    ``observation_jacobian_derivatives(x) -> (n, p, n)`` and
+    ``goal_jacobian(x) -> (d, n)``.
+    """
+
+    known_dim: int
+    uncertain_dim: int
+    action_dim: int
+    observation_dim: int
+    goal_dim: int
+    noise_covariance: ArrayLike | Callable[[], ArrayLike]  # (p, p)
+    def step(self, x: FloatArray, u: FloatArray) -> ArrayLike: ...  # (n,)
+    def observe(self, x: FloatArray) -> ArrayLike: ...  # (p,)
+    def goal(self, x: FloatArray) -> ArrayLike: ...  # (d,)
+
+Model = StepEdgeModel | ModelProtocol
 Belief = HistogramBelief | ParticleBelief
 
 def solve_dirtran(
