@@ -153,3 +153,34 @@ def test_a_non_finite_solver_setting_names_it():
     # named rather than read as a missing (null) one.
     with pytest.raises(slag.ConfigError, match="max_trust_radius.*not a finite number"):
         slag.solve_dirtran(StepEdge(), SAMPLES, horizon=5, sqp={"max_trust_radius": float("nan")})
+
+
+PROTOCOL_MEMBERS = [
+    "known_dim",
+    "uncertain_dim",
+    "action_dim",
+    "observation_dim",
+    "goal_dim",
+    "noise_covariance",
+    "step",
+    "observe",
+    "goal",
+]
+
+
+def test_the_model_protocol_names_what_the_bindings_require():
+    # The protocol's members, as written in slag/models.py.
+    declared = set(slag.ModelProtocol.__annotations__) | {
+        n for n in vars(slag.ModelProtocol) if not n.startswith("_")
+    }
+    assert declared == set(PROTOCOL_MEMBERS)
+    # A model of exactly those members plans (derivatives by finite
+    # differences); without any one of them, the error names it.
+    def model(without=None):
+        members = {n: getattr(StepEdge, n) for n in PROTOCOL_MEMBERS if n != without}
+        return type("Minimal", (), members)()
+
+    slag.solve_dirtran(model(), SAMPLES, horizon=5)
+    for name in PROTOCOL_MEMBERS:
+        with pytest.raises(slag.ConfigError, match=name):
+            slag.solve_dirtran(model(without=name), SAMPLES, horizon=5)

@@ -44,6 +44,7 @@ from ._slag import (
     run_trial,
     solve_dirtran,
 )
+from .models import ModelProtocol
 
 __all__ = [
     "BeliefError",
@@ -52,6 +53,7 @@ __all__ = [
     "DimensionError",
     "HistogramBelief",
     "ModelError",
+    "ModelProtocol",
     "NonFiniteError",
     "ParticleBelief",
     "SimulationError",

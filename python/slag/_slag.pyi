@@ -2,10 +2,12 @@
 
 from collections.abc import Callable, Sequence
 from os import PathLike
-from typing import Any, Literal, Protocol
+from typing import Any, Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+
+from .models import ModelProtocol
 
 __version__: str
 
@@ -189,29 +191,6 @@ class ParticleBelief:
     def mean(self) -> FloatArray: ...
     def ball_probability(self, centre: ArrayLike, radius: float) -> float: ...
     def __len__(self) -> int: ...
-
-class ModelProtocol(Protocol):
-    """What a model written in Python provides (``examples/step_edge.py``
-    is one).
-
-    Dimensions are ints of at least 1, but ``known_dim``, which may be 0;
-    anything else is a ``ConfigError`` naming ``model.<field>``. Optional,
-    with finite differences when absent or ``None``: ``action_bounds =
-    (lower, upper)``, ``dynamics_jacobians(x, u) -> (A (n, n), B (n, m))``,
-    ``observation_jacobian(x) -> (p, n)``,
-    ``observation_jacobian_derivatives(x) -> (n, p, n)`` and
-    ``goal_jacobian(x) -> (d, n)``.
-    """
-
-    known_dim: int
-    uncertain_dim: int
-    action_dim: int
-    observation_dim: int
-    goal_dim: int
-    noise_covariance: ArrayLike | Callable[[], ArrayLike]  # (p, p)
-    def step(self, x: FloatArray, u: FloatArray) -> ArrayLike: ...  # (n,)
-    def observe(self, x: FloatArray) -> ArrayLike: ...  # (p,)
-    def goal(self, x: FloatArray) -> ArrayLike: ...  # (d,)
 
 Model = StepEdgeModel | ModelProtocol
 Belief = HistogramBelief | ParticleBelief
