@@ -186,10 +186,10 @@ pub fn run_experiment(
 
 /// Errors (naming `out`) if `path` holds another configuration than
 /// `config`: the finished trials beside it were run with that one, and
-/// resuming would mix the two. Both are compared as the JSON
-/// `write_json_atomic` writes, so equal configurations compare equal
+/// resuming would mix the two. Both are compared as read back from the
+/// JSON `write_json_atomic` writes, so equal configurations compare equal
 /// whatever the float parser.
-fn check_same_config(path: &Path, new: &serde_json::Value) -> Result<(), SimError> {
+fn check_same_config(path: &Path, record: &serde_json::Value) -> Result<(), SimError> {
     let old = match std::fs::read_to_string(path) {
         Ok(text) => text,
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(()),
@@ -207,7 +207,9 @@ fn check_same_config(path: &Path, new: &serde_json::Value) -> Result<(), SimErro
     let old: serde_json::Value = serde_json::from_str(&old).map_err(io)?;
     // (An earlier version's `null` for an unset setting is no setting.)
     let old = config_record::without_nulls(old);
-    match first_difference(&old, new, String::new()) {
+    let new = serde_json::to_string_pretty(record).map_err(io)?;
+    let new: serde_json::Value = serde_json::from_str(&new).map_err(io)?;
+    match first_difference(&old, &new, String::new()) {
         None => Ok(()),
         Some(difference) => Err(SimError::invalid_config(
             "out",
