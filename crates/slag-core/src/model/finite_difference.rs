@@ -2,7 +2,7 @@
 
 use nalgebra::{DMatrix, DVector};
 
-use crate::error::{Error, Result, check_finite, check_len};
+use crate::error::{Error, Result, check_finite};
 
 /// The Jacobian of `f` at `x` by central differences, with a step of
 /// `∛ε · max(1, |xⱼ|)` per component (optimal for central differences in
@@ -25,9 +25,15 @@ pub fn finite_difference_jacobian(
         xp[j] = x[j];
         // A function whose output length changes with its input has no
         // Jacobian: name it rather than let the subtraction panic.
+        // (The message is formatted only on failure: this runs for every
+        // column of every Jacobian a model leaves to differences.)
         let expected = rows.unwrap_or(fp.len());
-        for got in [fp.len(), fm.len()] {
-            check_len(&format!("{what}: output length"), expected, got)?;
+        if let Some(got) = [fp.len(), fm.len()].into_iter().find(|&n| n != expected) {
+            return Err(Error::dimension(
+                format!("{what}: output length"),
+                expected,
+                got,
+            ));
         }
         let column = (fp - fm) / (2.0 * h);
         rows = Some(column.len());
