@@ -134,9 +134,8 @@ def test_an_empty_or_huge_model_dimension_names_the_field(field, value):
     # empty rows (a Rust panic, which Python's `except Exception` does not
     # catch); a huge one overflowed an allocation.
     model = type("Broken", (StepEdge,), {field: value})()
-    initial = np.zeros((4, 0)) if field == "action_dim" and value == 0 else None
     with pytest.raises(slag.ConfigError, match=f"model.{field}"):
-        slag.solve_dirtran(model, SAMPLES, horizon=5, initial_actions=initial)
+        slag.solve_dirtran(model, SAMPLES, horizon=5)
 
 
 def test_a_model_with_no_known_part_is_accepted():

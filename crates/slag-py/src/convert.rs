@@ -329,10 +329,12 @@ pub fn to_toml(obj: &Bound<'_, PyAny>, path: &str) -> PyResult<toml::Value> {
         return to_toml(&obj.call_method0("tolist")?, path);
     }
     // None, bool, int, str, or a type no configuration holds.
-    json_to_toml(&to_json(obj, path)?, path)
+    json_leaf_to_toml(to_json(obj, path)?, path)
 }
 
-fn json_to_toml(value: &serde_json::Value, path: &str) -> PyResult<toml::Value> {
+/// A JSON leaf (what [`to_json`] makes of None, a bool, an int or a str) as
+/// TOML; [`to_toml`] walks the containers itself.
+fn json_leaf_to_toml(value: serde_json::Value, path: &str) -> PyResult<toml::Value> {
     use serde_json::Value;
     Ok(match value {
         Value::Null => {
@@ -340,25 +342,16 @@ fn json_to_toml(value: &serde_json::Value, path: &str) -> PyResult<toml::Value> 
                 "`{path}`: None is not a configuration value (leave the key out for its default)"
             )));
         }
-        Value::Bool(b) => toml::Value::Boolean(*b),
+        Value::Bool(b) => toml::Value::Boolean(b),
         Value::Number(n) => match n.as_i64() {
             Some(i) => toml::Value::Integer(i),
             None => toml::Value::Float(n.as_f64().unwrap_or(f64::NAN)),
         },
-        Value::String(s) => toml::Value::String(s.clone()),
-        Value::Array(items) => toml::Value::Array(
-            items
-                .iter()
-                .enumerate()
-                .map(|(i, v)| json_to_toml(v, &format!("{path}[{i}]")))
-                .collect::<PyResult<_>>()?,
-        ),
-        Value::Object(map) => {
-            let mut table = toml::Table::new();
-            for (k, v) in map {
-                table.insert(k.clone(), json_to_toml(v, &child_path(path, k))?);
-            }
-            toml::Value::Table(table)
+        Value::String(s) => toml::Value::String(s),
+        Value::Array(_) | Value::Object(_) => {
+            return Err(ConfigError::new_err(format!(
+                "`{path}`: not a configuration value"
+            )));
         }
     })
 }
