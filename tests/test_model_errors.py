@@ -105,6 +105,9 @@ def test_bad_model_definitions_and_settings_raise_config_error():
         slag.solve_dirtran(NotPositive(), SAMPLES)
     with pytest.raises(slag.ConfigError, match="horizon"):
         slag.create_plan(StepEdge(), histogram_prior(), [START], settings={"horizon": 1})
+    # A horizon no allocation can hold is refused before anything is built.
+    with pytest.raises(slag.ConfigError, match="horizon"):
+        slag.solve_dirtran(StepEdge(), SAMPLES, horizon=10**12)
     with pytest.raises(slag.ConfigError, match="horizonn"):
         slag.create_plan(StepEdge(), histogram_prior(), [START], settings={"horizonn": 5})
     with pytest.raises(slag.ConfigError, match="transcription"):

@@ -12,8 +12,8 @@ use slag_core::domains::step_edge::{
 use slag_core::model::{ActionBounds, Dynamics, Observation, StateLayout};
 use slag_core::nlp::SqpStatus;
 use slag_core::planner::{
-    Controller, ControllerSettings, DivergenceTest, Measurement, NoObserver, Observer, Plan,
-    PlanEnd, Planner, ReplanHorizon, UpdateEvent, World,
+    Controller, ControllerSettings, DivergenceTest, MAX_HORIZON, MAX_SAMPLES, Measurement,
+    NoObserver, Observer, Plan, PlanEnd, Planner, ReplanHorizon, UpdateEvent, World,
 };
 use slag_core::{Error, Result};
 
@@ -315,6 +315,15 @@ fn bad_settings_name_the_field() {
     let cases: Vec<(Mutation, &str)> = vec![
         (Box::new(|s| s.planner.samples = 1), "samples"),
         (Box::new(|s| s.planner.horizon = 1), "horizon"),
+        (Box::new(|s| s.planner.samples = usize::MAX), "samples"),
+        (Box::new(|s| s.planner.horizon = 1 << 40), "horizon"),
+        (
+            Box::new(|s| {
+                s.planner.samples = MAX_SAMPLES;
+                s.planner.horizon = MAX_HORIZON;
+            }),
+            "horizon",
+        ),
         (
             Box::new(|s| s.planner.min_relative_density = 0.0),
             "min_relative_density",

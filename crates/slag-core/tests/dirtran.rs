@@ -279,7 +279,7 @@ fn bad_problem_sizes_are_typed_errors() {
     )
     .err()
     .unwrap();
-    assert!(err.to_string().contains("k ≥ 2"), "{err}");
+    assert!(err.to_string().contains("`samples`: need 2 ≤ k"), "{err}");
     let err = DirectTranscription::new(
         &StepEdge,
         &StepEdge,
@@ -292,6 +292,19 @@ fn bad_problem_sizes_are_typed_errors() {
     .err()
     .unwrap();
     assert!(err.to_string().contains("horizon"), "{err}");
+    // A horizon no allocation could hold is refused before anything is built.
+    let err = DirectTranscription::new(
+        &StepEdge,
+        &StepEdge,
+        Some(&StepEdge),
+        s.clone(),
+        usize::MAX,
+        0.5,
+        WeightForm::Log,
+    )
+    .err()
+    .unwrap();
+    assert!(err.to_string().contains("`horizon`: need 2 ≤ T"), "{err}");
     let err = DirectTranscription::new(
         &StepEdge,
         &StepEdge,

@@ -13,7 +13,8 @@ use slag_core::model::Dynamics;
 use slag_core::nlp::SqpSettings;
 use slag_core::planner::{
     Controller, ControllerSettings, DirTranRequest, DirTranSolution, Observer, Plan, PlanEnd,
-    Planner, PlannerSettings, Transcription, UpdateEvent, WeightForm, solve_dirtran as core_solve,
+    Planner, PlannerSettings, Transcription, UpdateEvent, WeightForm, check_plan_size,
+    solve_dirtran as core_solve,
 };
 
 use crate::beliefs::{HistogramBelief, ParticleBelief};
@@ -192,11 +193,7 @@ pub fn solve_dirtran<'py>(
     let n = model.layout().dim();
     let m = model.action_dim();
     let samples = samples_arg(samples, n)?;
-    if horizon < 2 {
-        return Err(
-            ConfigError::new_err(format!("horizon: need T ≥ 2 knots, got {horizon}")).into(),
-        );
-    }
+    check_plan_size(samples.len(), horizon)?;
     let initial: Vec<DVector<f64>> = match initial_actions {
         Some(a) => {
             let (v, _, _) = read_matrix(a, "initial_actions", Some(horizon - 1), Some(m))?;

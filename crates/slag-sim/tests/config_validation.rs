@@ -80,6 +80,14 @@ fn validation_errors_name_the_field() {
         ("laser.fov_rad", |c| c.laser.fov_rad = 0.0),
         ("laser.fov_rad", |c| c.laser.fov_rad = f64::NAN),
         ("laser.num_rays", |c| c.laser.num_rays = 0),
+        // Sizes no allocation can hold are refused, not aborted on.
+        ("laser.num_rays", |c| c.laser.num_rays = 1_000_000_000_000),
+        ("physics.friction_quadrature_points", |c| {
+            c.physics.friction_quadrature_points = 1 << 40
+        }),
+        ("filter.ransac.initial_scans", |c| {
+            c.filter.ransac.initial_scans = usize::MAX
+        }),
         ("laser.max_range_m", |c| c.laser.max_range_m = -1.0),
         ("laser.noise_sigma_m", |c| c.laser.noise_sigma_m = f64::NAN),
         ("control.dt_s", |c| c.control.dt_s = 0.0),

@@ -7,6 +7,7 @@ use crate::belief::{BayesFilter, Belief, Transition};
 use crate::error::{Error, Result, check_len};
 use crate::model::{Dynamics, Goal, Observation, StateLayout};
 use crate::planner::PlannerSettings;
+use crate::planner::settings::check_plan_size;
 use crate::planner::solve::{DirTranRequest, DirTranSolution, solve_dirtran};
 
 /// Starting action sequences for the goal-directed solve, from the user's
@@ -292,12 +293,7 @@ where
         with_nominal: bool,
         horizon: usize,
     ) -> Result<Plan<F::Belief>> {
-        if horizon < 2 {
-            return Err(Error::invalid(
-                "horizon",
-                format!("need T ≥ 2 knots, got {horizon}"),
-            ));
-        }
+        check_plan_size(samples.len(), horizon)?;
         let layout = self.dynamics.layout();
         let steps = horizon - 1;
         let zeros = vec![DVector::zeros(self.dynamics.action_dim()); steps];

@@ -18,6 +18,7 @@ use crate::error::{Error, Result, check_len};
 use crate::model::{Dynamics, Goal, Observation, checked_jacobians, checked_step};
 use crate::nlp::{NonlinearProgram, SparseMatrix};
 use crate::planner::cost::{ObservationDistance, ObservationPoint};
+use crate::planner::settings::check_plan_size;
 
 /// How the sample weights are carried as decision variables.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
@@ -70,18 +71,7 @@ where
         let n = dynamics.layout().dim();
         let m = dynamics.action_dim();
         let k = samples.len();
-        if k < 2 {
-            return Err(Error::invalid(
-                "samples",
-                format!("need k ≥ 2 samples (the hypothesis and at least one other), got {k}"),
-            ));
-        }
-        if knots < 2 {
-            return Err(Error::invalid(
-                "horizon",
-                format!("need T ≥ 2 knots, got {knots}"),
-            ));
-        }
+        check_plan_size(k, knots)?;
         if !(alpha.is_finite() && alpha >= 0.0) {
             return Err(Error::invalid(
                 "action_cost",

@@ -13,7 +13,10 @@ mod world;
 pub use controller::{Controller, RunSummary, Termination};
 pub use create::{Plan, PlanSeeds, Planner, goal_probability};
 pub use dirtran::{DirectTranscription, WeightForm};
-pub use settings::{ControllerSettings, DivergenceTest, GoalTest, PlannerSettings, ReplanHorizon};
+pub use settings::{
+    ControllerSettings, DivergenceTest, GoalTest, MAX_HORIZON, MAX_SAMPLE_KNOTS, MAX_SAMPLES,
+    PlannerSettings, ReplanHorizon, check_plan_size,
+};
 pub use shooting::ShootingTranscription;
 pub use solve::{DirTranRequest, DirTranSolution, Transcription, solve_dirtran};
 pub use world::{Measurement, NoObserver, Observer, PlanEnd, UpdateEvent, World};

@@ -11,10 +11,11 @@ use crate::planner::{Transcription, WeightForm};
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct PlannerSettings {
-    /// Number of samples `k`, the hypothesis included (≥ 2). Default 15,
-    /// the paper's.
+    /// Number of samples `k`, the hypothesis included, in `[2,
+    /// MAX_SAMPLES]`. Default 15, the paper's.
     pub samples: usize,
-    /// Planning horizon `T` in knots, so `T − 1` actions (≥ 2). Default 20.
+    /// Planning horizon `T` in knots, so `T − 1` actions, in `[2,
+    /// MAX_HORIZON]`. Default 20.
     pub horizon: usize,
     /// Action-cost weight `α ≥ 0` in `J`. Default 0.5 (our choice: on the
     /// step-edge domain a full-speed 19-step plan then costs ≈ 0.02, an
@@ -61,24 +62,51 @@ impl Default for PlannerSettings {
     }
 }
 
+/// The most samples `k` a plan may take. The transcription's size grows
+/// with `k·T`; a larger count is refused as a typo rather than left to
+/// abort on allocation.
+pub const MAX_SAMPLES: usize = 10_000;
+
+/// The most knots `T` a plan may have (see [`MAX_SAMPLES`]).
+pub const MAX_HORIZON: usize = 100_000;
+
+/// The most sample knots `k·T` a plan may have (the default 15 × 20 is
+/// 300; see [`MAX_SAMPLES`]).
+pub const MAX_SAMPLE_KNOTS: usize = 10_000_000;
+
+/// Checks a plan's size: `2 ≤ samples ≤ MAX_SAMPLES`, `2 ≤ knots ≤
+/// MAX_HORIZON` and `samples · knots ≤ MAX_SAMPLE_KNOTS`, naming `samples`
+/// or `horizon`.
+pub fn check_plan_size(samples: usize, knots: usize) -> Result<()> {
+    if !(2..=MAX_SAMPLES).contains(&samples) {
+        return Err(Error::invalid(
+            "samples",
+            format!(
+                "need 2 ≤ k ≤ {MAX_SAMPLES} samples (the hypothesis and at least one other), got {samples}"
+            ),
+        ));
+    }
+    if !(2..=MAX_HORIZON).contains(&knots) {
+        return Err(Error::invalid(
+            "horizon",
+            format!("need 2 ≤ T ≤ {MAX_HORIZON} knots, got {knots}"),
+        ));
+    }
+    if samples * knots > MAX_SAMPLE_KNOTS {
+        return Err(Error::invalid(
+            "horizon",
+            format!(
+                "{samples} samples × {knots} knots is more than {MAX_SAMPLE_KNOTS} sample knots"
+            ),
+        ));
+    }
+    Ok(())
+}
+
 impl PlannerSettings {
     /// Checks every field, naming the first bad one.
     pub fn validate(&self) -> Result<()> {
-        if self.samples < 2 {
-            return Err(Error::invalid(
-                "samples",
-                format!(
-                    "need k ≥ 2 (the hypothesis and one more), got {}",
-                    self.samples
-                ),
-            ));
-        }
-        if self.horizon < 2 {
-            return Err(Error::invalid(
-                "horizon",
-                format!("need T ≥ 2 knots, got {}", self.horizon),
-            ));
-        }
+        check_plan_size(self.samples, self.horizon)?;
         if !(self.action_cost.is_finite() && self.action_cost >= 0.0) {
             return Err(Error::invalid(
                 "action_cost",

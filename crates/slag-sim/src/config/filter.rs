@@ -7,7 +7,9 @@ use nalgebra::{Rotation2, Vector2};
 use serde::{Deserialize, Serialize};
 use slag_core::belief::Grid;
 
-use super::interval::{check_count, check_finite, check_non_negative, check_positive};
+use super::interval::{
+    check_count, check_count_at_most, check_finite, check_non_negative, check_positive,
+};
 use super::{Interval, ScenarioConfig, TargetPlacement};
 use crate::SimError;
 use crate::geometry::BoxSize;
@@ -368,7 +370,8 @@ pub struct RansacConfig {
     /// Seed of the RANSAC draws (the fit is deterministic). Default `0`.
     pub seed: u64,
     /// Scans taken from the start pose and averaged for the fit (the robot
-    /// stands still for them; only the first is a filter update), `≥ 1`.
+    /// stands still for them; only the first is a filter update), in `[1,
+    /// MAX_INITIAL_SCANS]` (10 000).
     /// The target's face is fixed to the fitted line for the whole trial,
     /// so the fit's error (from one scan, ≈ 0.75° and 1.5 mm) is charged on
     /// every later ray the target explains; averaging `N` scans divides it
@@ -376,6 +379,9 @@ pub struct RansacConfig {
     /// setting, easy 11/12 and hard 6/12; see the README).
     pub initial_scans: usize,
 }
+
+/// The most scans the start-pose fit may average.
+pub const MAX_INITIAL_SCANS: usize = 10_000;
 
 impl Default for RansacConfig {
     fn default() -> Self {
@@ -565,7 +571,11 @@ impl FilterConfig {
             ));
         }
         check_count("filter.ransac.max_lines", ransac.max_lines)?;
-        check_count("filter.ransac.initial_scans", ransac.initial_scans)?;
+        check_count_at_most(
+            "filter.ransac.initial_scans",
+            ransac.initial_scans,
+            MAX_INITIAL_SCANS,
+        )?;
         check_non_negative("filter.ransac.angle_margin_rad", ransac.angle_margin_rad)
     }
 }

@@ -151,6 +151,20 @@ pub(crate) fn check_count(field: &str, value: usize) -> Result<(), SimError> {
     }
 }
 
+/// `1 <= value <= max` (a count that sizes an allocation: a typo such as
+/// `1e12` rays is a typed error, not an aborted allocation).
+pub(crate) fn check_count_at_most(field: &str, value: usize, max: usize) -> Result<(), SimError> {
+    check_count(field, value)?;
+    if value <= max {
+        Ok(())
+    } else {
+        Err(SimError::invalid_config(
+            field,
+            format!("must be at most {max}, got {value}"),
+        ))
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -2,7 +2,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::interval::{check_count, check_non_negative, check_positive};
+use super::interval::{check_count_at_most, check_non_negative, check_positive};
 use crate::SimError;
 
 /// The laser scanner (`[laser]` in TOML): a planar fan of rays from a point
@@ -10,7 +10,8 @@ use crate::SimError;
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct LaserConfig {
-    /// Number of rays in the fan. Default `60` (paper).
+    /// Number of rays in the fan, in `[1, MAX_RAYS]` (100 000). Default
+    /// `60` (paper).
     pub num_rays: usize,
     /// Full angle of the fan, centred on `+y` (rad), in `(0, π)`.
     /// Default `π/3` = 60° (paper).
@@ -39,10 +40,13 @@ impl Default for LaserConfig {
     }
 }
 
+/// The most rays a fan may have (a real scanner has a few thousand).
+pub const MAX_RAYS: usize = 100_000;
+
 impl LaserConfig {
     /// Checks every field.
     pub fn validate(&self) -> Result<(), SimError> {
-        check_count("laser.num_rays", self.num_rays)?;
+        check_count_at_most("laser.num_rays", self.num_rays, MAX_RAYS)?;
         check_positive("laser.fov_rad", self.fov_rad)?;
         if self.fov_rad >= std::f64::consts::PI {
             return Err(SimError::invalid_config(

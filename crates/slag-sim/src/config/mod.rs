@@ -28,13 +28,13 @@ mod placement;
 pub use clearance::ANGLE_STEP_RAD as CLEARANCE_ANGLE_STEP_RAD;
 pub use control::ControlConfig;
 pub use filter::{
-    BeamConfig, FilterConfig, FilterGridConfig, GridAxis, OccluderOffset, OffsetMemoryReset,
-    ProcessNoiseConfig, RansacConfig,
+    BeamConfig, FilterConfig, FilterGridConfig, GridAxis, MAX_INITIAL_SCANS, OccluderOffset,
+    OffsetMemoryReset, ProcessNoiseConfig, RansacConfig,
 };
 pub use geometry::GeometryConfig;
 pub use interval::Interval;
-pub use laser::LaserConfig;
-pub use physics::{MAX_CENTRE_OF_FRICTION_FRAC, PhysicsConfig};
+pub use laser::{LaserConfig, MAX_RAYS};
+pub use physics::{MAX_CENTRE_OF_FRICTION_FRAC, MAX_QUADRATURE_POINTS, PhysicsConfig};
 pub use placement::{EasyConfig, HardConfig, OccluderPlacement, TargetPlacement};
 
 pub(crate) use clearance::start_keep_out;

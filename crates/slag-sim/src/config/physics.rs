@@ -3,7 +3,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::interval::{Interval, check_count, check_non_negative};
+use super::interval::{Interval, check_count, check_count_at_most, check_non_negative};
 use crate::SimError;
 
 /// Largest [`PhysicsConfig::centre_of_friction_max_frac`]: a linear
@@ -23,7 +23,8 @@ pub struct PhysicsConfig {
     /// of paddle travel at full speed).
     pub substeps: usize,
     /// Quadrature points per side of a box's footprint for the table
-    /// friction integral (`n × n` points). Default `10` (choice: the torque
+    /// friction integral (`n × n` points), in `[1, MAX_QUADRATURE_POINTS]`
+    /// (1 000). Default `10` (choice: the torque
     /// of a spinning square is then within 0.4 % of its closed form).
     pub friction_quadrature_points: usize,
     /// Range each box's mass is drawn from (kg). Default `[0.2, 1.0]`
@@ -57,13 +58,18 @@ impl Default for PhysicsConfig {
     }
 }
 
+/// The most friction quadrature points per side of a box (a million in
+/// all).
+pub const MAX_QUADRATURE_POINTS: usize = 1_000;
+
 impl PhysicsConfig {
     /// Checks every field.
     pub fn validate(&self) -> Result<(), SimError> {
         check_count("physics.substeps", self.substeps)?;
-        check_count(
+        check_count_at_most(
             "physics.friction_quadrature_points",
             self.friction_quadrature_points,
+            MAX_QUADRATURE_POINTS,
         )?;
         self.box_mass_kg.check_positive("physics.box_mass_kg")?;
         self.table_friction

@@ -70,7 +70,7 @@ const DOCS: &[(&str, &str)] = &[
     ),
     (
         "scenario.laser.num_rays",
-        "Number of rays in the fan. Default `60` (paper).",
+        "Number of rays in the fan, at most 100 000. Default `60` (paper).",
     ),
     (
         "scenario.laser.fov_rad",
@@ -102,7 +102,7 @@ const DOCS: &[(&str, &str)] = &[
     ),
     (
         "scenario.physics.friction_quadrature_points",
-        "Quadrature points per side of a box's footprint for the table friction integral (`n × n` points). Default `10` (choice: the torque of a spinning square is then within 0.4 % of its closed form).",
+        "Quadrature points per side of a box's footprint for the table friction integral (`n × n` points), at most 1 000. Default `10` (choice: the torque of a spinning square is then within 0.4 % of its closed form).",
     ),
     (
         "scenario.physics.box_mass_kg",
@@ -306,7 +306,7 @@ const DOCS: &[(&str, &str)] = &[
     ),
     (
         "scenario.filter.ransac.initial_scans",
-        "Scans taken from the start pose and averaged for the fit (the robot stands still for them; only the first is a filter update), `≥ 1`. The target's face is fixed to the fitted line for the whole trial, so the fit's error is charged on every later ray; averaging `N` scans divides it by `√N`. Default `10` (choice, measured; the paper fitted one scan).",
+        "Scans taken from the start pose and averaged for the fit (the robot stands still for them; only the first is a filter update), 1 to 10 000. The target's face is fixed to the fitted line for the whole trial, so the fit's error is charged on every later ray; averaging `N` scans divides it by `√N`. Default `10` (choice, measured; the paper fitted one scan).",
     ),
     (
         "planner.controller",
@@ -376,11 +376,11 @@ const DOCS: &[(&str, &str)] = &[
     ),
     (
         "planner.controller.planner.samples",
-        "Number of samples `k`, the hypothesis included (≥ 2). Box planner default: 15 (paper).",
+        "Number of samples `k`, the hypothesis included (2 to 10 000). Box planner default: 15 (paper).",
     ),
     (
         "planner.controller.planner.horizon",
-        "Planning horizon `T` in knots, so `T − 1` actions (≥ 2). Box planner default: 20 (choice).",
+        "Planning horizon `T` in knots, so `T − 1` actions (2 to 100 000). Box planner default: 20 (choice).",
     ),
     (
         "planner.controller.planner.action_cost",
