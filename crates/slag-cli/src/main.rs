@@ -223,7 +223,7 @@ fn run(cli: Cli) -> Result<()> {
                 println!("log: {}", path.display());
             }
             if let Some(path) = figure {
-                let svg = report::trial_figure_svg(&config, &result);
+                let svg = report::trial_figure_svg(&config, &result)?;
                 let is_png = path
                     .extension()
                     .is_some_and(|e| e.eq_ignore_ascii_case("png"));

@@ -20,6 +20,7 @@ use rand::Rng;
 use rand_distr::{Distribution, StandardNormal};
 use serde::{Deserialize, Serialize};
 
+use crate::SimError;
 use crate::config::LaserConfig;
 use crate::geometry::{PaddleGeometry, Rectangle};
 
@@ -63,8 +64,10 @@ pub struct Laser {
 }
 
 impl Laser {
-    /// A laser with the given (validated) settings.
-    pub fn new(config: &LaserConfig) -> Self {
+    /// A laser with the given settings, checked first
+    /// ([`LaserConfig::validate`]: a bad one is an error naming its field).
+    pub fn new(config: &LaserConfig) -> Result<Self, SimError> {
+        config.validate()?;
         let n = config.num_rays;
         let angles = if n < 2 {
             vec![0.0; n]
@@ -74,10 +77,10 @@ impl Laser {
                 .map(|i| -half + config.fov_rad * i as f64 / (n - 1) as f64)
                 .collect()
         };
-        Self {
+        Ok(Self {
             config: config.clone(),
             angles,
-        }
+        })
     }
 
     /// The settings.
@@ -171,7 +174,24 @@ mod tests {
     use rand_chacha::ChaCha8Rng;
 
     fn laser() -> Laser {
-        Laser::new(&LaserConfig::default())
+        Laser::new(&LaserConfig::default()).unwrap()
+    }
+
+    #[test]
+    fn bad_settings_are_an_error_naming_the_field() {
+        let cases: [(&str, fn(&mut LaserConfig)); 3] = [
+            ("laser.num_rays", |c| c.num_rays = 1 << 50),
+            ("laser.fov_rad", |c| c.fov_rad = std::f64::consts::PI),
+            ("laser.noise_sigma_m", |c| c.noise_sigma_m = -0.01),
+        ];
+        for (field, edit) in cases {
+            let mut config = LaserConfig::default();
+            edit(&mut config);
+            match Laser::new(&config) {
+                Err(SimError::InvalidConfig { field: f, .. }) => assert_eq!(f, field),
+                other => panic!("{field}: expected an error, got {other:?}"),
+            }
+        }
     }
 
     #[test]

@@ -52,7 +52,7 @@ impl Segment {
 
 /// The scan of `faces` from `origin` (nearest hit; 1 m max range).
 fn synthetic_scan(origin: &Point2<f64>, faces: &[Segment]) -> Scan {
-    let laser = Laser::new(&ScenarioConfig::default().laser);
+    let laser = Laser::new(&ScenarioConfig::default().laser).unwrap();
     laser.noiseless_with(origin, |o, d, max| {
         faces
             .iter()
@@ -188,7 +188,7 @@ fn fit_is_deterministic_and_refit_keeps_the_line() -> Result<(), SimError> {
 #[test]
 fn a_scan_without_a_face_is_an_error() {
     let config = ScenarioConfig::default();
-    let laser = Laser::new(&config.laser);
+    let laser = Laser::new(&config.laser).unwrap();
     let scan = laser.noiseless_against(&Point2::new(0.0, -0.1), &[]);
     match fit_front_line(&scan, &Point2::new(0.0, -0.1), &config) {
         Err(SimError::InvalidScene { reason }) => {

@@ -216,7 +216,7 @@ impl<'a, W: Write + Seek> TrialLog<'a, W> {
         let mut log = Self {
             writer,
             channels,
-            view: TrialView::of_scene(config, scene, line),
+            view: TrialView::of_scene(config, scene, line)?,
             name,
             sequence: 0,
             centres,

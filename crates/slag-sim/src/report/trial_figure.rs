@@ -13,6 +13,7 @@ use nalgebra::Point2;
 
 use super::svg::{Anchor, Panel, Style, Svg, ticks};
 use super::view::TrialView;
+use crate::SimError;
 use crate::trial::{TrialConfig, TrialResult};
 
 const TARGET: &str = "#2e9e4f";
@@ -24,9 +25,10 @@ const RAY: &str = "#ff9f40";
 /// Rays drawn per scan (evenly spaced over the fan).
 const RAYS_PER_SCAN: usize = 8;
 
-/// The trial figure of `result` (ran with `config`) as an SVG document.
-pub fn trial_figure_svg(config: &TrialConfig, result: &TrialResult) -> String {
-    let view = TrialView::new(config, result);
+/// The trial figure of `result` (ran with `config`) as an SVG document (an
+/// error if `config`'s laser settings are invalid).
+pub fn trial_figure_svg(config: &TrialConfig, result: &TrialResult) -> Result<String, SimError> {
+    let view = TrialView::new(config, result)?;
     let trace = &result.trace;
 
     // What to draw, in metres.
@@ -292,5 +294,5 @@ pub fn trial_figure_svg(config: &TrialConfig, result: &TrialResult) -> String {
             &Style::stroke(HYPOTHESIS, 1.6),
         )
     });
-    svg.finish()
+    Ok(svg.finish())
 }

@@ -4,6 +4,7 @@
 
 use nalgebra::Point2;
 
+use crate::SimError;
 use crate::contingency::TrueScene;
 use crate::geometry::{BoxPose, BoxSize, PaddleGeometry, Rectangle};
 use crate::laser::Laser;
@@ -42,21 +43,27 @@ pub struct TrialView<'a> {
 }
 
 impl<'a> TrialView<'a> {
-    /// A view of `result`, which ran with `config`.
-    pub fn new(config: &'a TrialConfig, result: &TrialResult) -> Self {
+    /// A view of `result`, which ran with `config` (an error if its laser
+    /// settings are invalid).
+    pub fn new(config: &'a TrialConfig, result: &TrialResult) -> Result<Self, SimError> {
         Self::of_scene(config, &result.scene, &result.line)
     }
 
     /// A view of a trial running with `config` in `scene`, its belief's
-    /// coordinates placed by the front face `line`.
-    pub fn of_scene(config: &'a TrialConfig, scene: &TrueScene, line: &FrontLine) -> Self {
-        Self {
+    /// coordinates placed by the front face `line` (an error if its laser
+    /// settings are invalid).
+    pub fn of_scene(
+        config: &'a TrialConfig,
+        scene: &TrueScene,
+        line: &FrontLine,
+    ) -> Result<Self, SimError> {
+        Ok(Self {
             config,
             scene: *scene,
             geometry: BeliefGeometry { line: *line },
-            laser: Laser::new(&config.scenario.laser),
+            laser: Laser::new(&config.scenario.laser)?,
             paddle: config.scenario.geometry.paddle(),
-        }
+        })
     }
 
     /// This view with the belief's coordinates placed by `line` instead

@@ -146,7 +146,7 @@ impl PhysicsWorld {
             paddle_body,
             paddle,
             paddle_tip: tip,
-            laser: Laser::new(&config.laser),
+            laser: Laser::new(&config.laser)?,
             dt_s: config.control.dt_s,
             substeps: config.physics.substeps,
             max_speed_mps: config.control.max_speed_mps,

@@ -162,7 +162,7 @@ impl BoxTracking {
         let grid = Arc::new(config.filter.grid.to_grid()?);
         let layout = GridLayout::new(&grid)
             .map_err(|e| SimError::invalid_config("filter.grid", e.to_string()))?;
-        let laser = Laser::new(&config.laser);
+        let laser = Laser::new(&config.laser)?;
         let dirs = laser
             .angles()
             .iter()
