@@ -19,7 +19,7 @@
 pub mod config_record;
 mod summary;
 
-pub use summary::{ContingencySummary, ExperimentSummary, summarise};
+pub use summary::{ContingencySummary, ExperimentSummary, summarise, wilson_interval};
 
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;

@@ -16,6 +16,13 @@ pub struct ContingencySummary {
     pub trials: Vec<TrialSummary>,
     /// Fraction of trials with a final error below 2 cm.
     pub success_rate: f64,
+    /// The 95 % Wilson score interval of the success probability `[lower,
+    /// upper]`: what `success_rate` over this many trials says about the
+    /// rate a larger run would give (10 of 12 is `[0.55, 0.95]`, so it
+    /// does not tell 10 / 12 from 12 / 12). `[0, 1]` without trials; absent
+    /// from an earlier version's `summary.json` (read as `[0, 1]`).
+    #[serde(default = "unknown_rate")]
+    pub success_interval_95: [f64; 2],
     /// Median number of filter updates.
     pub median_filter_updates: f64,
     /// Largest final error (m).
@@ -37,6 +44,31 @@ pub struct ExperimentSummary {
     pub contingencies: BTreeMap<String, ContingencySummary>,
 }
 
+fn unknown_rate() -> [f64; 2] {
+    [0.0, 1.0]
+}
+
+/// The standard normal quantile of 0.975 (two-sided 95 %).
+const Z_95: f64 = 1.959_963_984_540_054;
+
+/// The Wilson score interval `[lower, upper]` of a binomial proportion,
+/// `successes` of `trials`, at the normal quantile `z`: `(p̂ + z²/2n ± z
+/// √(p̂(1 − p̂)/n + z²/4n²)) / (1 + z²/n)`. Unlike the normal
+/// approximation it stays within `[0, 1]` and is not empty at `p̂ = 0` or
+/// `1`. `[0, 1]` for no trials.
+pub fn wilson_interval(successes: usize, trials: usize, z: f64) -> [f64; 2] {
+    if trials == 0 {
+        return unknown_rate();
+    }
+    let n = trials as f64;
+    let p = successes.min(trials) as f64 / n;
+    let z2 = z * z;
+    let denom = 1.0 + z2 / n;
+    let centre = (p + z2 / (2.0 * n)) / denom;
+    let half = z * (p * (1.0 - p) / n + z2 / (4.0 * n * n)).sqrt() / denom;
+    [(centre - half).max(0.0), (centre + half).min(1.0)]
+}
+
 fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(f64::total_cmp);
     match v.len() {
@@ -50,8 +82,10 @@ impl ContingencySummary {
     /// Aggregates `trials`.
     pub fn new(trials: Vec<TrialSummary>) -> Self {
         let n = trials.len().max(1) as f64;
+        let successes = trials.iter().filter(|t| t.success).count();
         Self {
-            success_rate: trials.iter().filter(|t| t.success).count() as f64 / n,
+            success_rate: successes as f64 / n,
+            success_interval_95: wilson_interval(successes, trials.len(), Z_95),
             median_filter_updates: median(trials.iter().map(|t| t.filter_updates as f64).collect()),
             max_final_error_m: trials.iter().map(|t| t.final_error_m).fold(0.0, f64::max),
             median_final_error_m: median(trials.iter().map(|t| t.final_error_m).collect()),
@@ -126,8 +160,9 @@ pub fn summarise(
     md.push('\n');
     for (name, c) in &summary.contingencies {
         md.push_str(&format!(
-            "**{name}**: success {:.0} %, median filter updates {}, median final error {:.2} cm, max {:.2} cm, {} of {} trials pushed.\n\n",
-            100.0 * c.success_rate, c.median_filter_updates, 100.0 * c.median_final_error_m,
+            "**{name}**: success {:.0} % (95 % interval {:.0}–{:.0} %), median filter updates {}, median final error {:.2} cm, max {:.2} cm, {} of {} trials pushed.\n\n",
+            100.0 * c.success_rate, 100.0 * c.success_interval_95[0], 100.0 * c.success_interval_95[1],
+            c.median_filter_updates, 100.0 * c.median_final_error_m,
             100.0 * c.max_final_error_m, c.trials_with_pushes, c.trials.len()
         ));
     }
@@ -136,4 +171,28 @@ pub fn summarise(
     let p = dir.join("summary.md");
     std::fs::write(&p, md).map_err(|e| io(&p, e))?;
     Ok(summary)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn close(a: [f64; 2], b: [f64; 2]) -> bool {
+        (a[0] - b[0]).abs() < 5e-4 && (a[1] - b[1]).abs() < 5e-4
+    }
+
+    /// Against published values: Wilson (1927) / Newcombe (1998, Stat.
+    /// Med. 17:857, Table I, method 3): 81 of 263 is [0.2553, 0.3662], 15
+    /// of 148 is [0.0624, 0.1605], 0 of 20 is [0, 0.1611], 1 of 29 is
+    /// [0.0061, 0.1718]; and at the ends the interval stays inside [0, 1].
+    #[test]
+    fn wilson_interval_matches_newcombes_table() {
+        assert!(close(wilson_interval(81, 263, Z_95), [0.2553, 0.3662]));
+        assert!(close(wilson_interval(15, 148, Z_95), [0.0624, 0.1605]));
+        assert!(close(wilson_interval(0, 20, Z_95), [0.0, 0.1611]));
+        assert!(close(wilson_interval(1, 29, Z_95), [0.0061, 0.1718]));
+        let [lo, hi] = wilson_interval(12, 12, Z_95);
+        assert!(lo > 0.7 && lo < 0.8 && hi == 1.0, "{lo} {hi}");
+        assert_eq!(wilson_interval(0, 0, Z_95), [0.0, 1.0]);
+    }
 }
