@@ -179,7 +179,8 @@ mod tests {
 
     #[test]
     fn bad_settings_are_an_error_naming_the_field() {
-        let cases: [(&str, fn(&mut LaserConfig)); 3] = [
+        type Edit = fn(&mut LaserConfig);
+        let cases: [(&str, Edit); 3] = [
             ("laser.num_rays", |c| c.num_rays = 1 << 50),
             ("laser.fov_rad", |c| c.fov_rad = std::f64::consts::PI),
             ("laser.noise_sigma_m", |c| c.noise_sigma_m = -0.01),
