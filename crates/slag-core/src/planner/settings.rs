@@ -15,7 +15,8 @@ pub struct PlannerSettings {
     /// MAX_SAMPLES]`. Default 15, the paper's.
     pub samples: usize,
     /// Planning horizon `T` in knots, so `T − 1` actions, in `[2,
-    /// MAX_HORIZON]`. Default 20.
+    /// MAX_HORIZON]`, with `samples × horizon ≤ MAX_SAMPLE_KNOTS`. Default
+    /// 20.
     pub horizon: usize,
     /// Action-cost weight `α ≥ 0` in `J`. Default 0.5 (our choice: on the
     /// step-edge domain a full-speed 19-step plan then costs ≈ 0.02, an

@@ -380,7 +380,7 @@ const DOCS: &[(&str, &str)] = &[
     ),
     (
         "planner.controller.planner.horizon",
-        "Planning horizon `T` in knots, so `T − 1` actions (2 to 100 000). Box planner default: 20 (choice).",
+        "Planning horizon `T` in knots, so `T − 1` actions (2 to 100 000, and `samples × horizon` at most 10 000 000). Box planner default: 20 (choice).",
     ),
     (
         "planner.controller.planner.action_cost",
