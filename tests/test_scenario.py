@@ -350,6 +350,10 @@ def test_experiment_writes_and_resumes(tmp_path):
     # One trial: the Wilson interval of 0 / 1 is [0, 0.79], of 1 / 1 [0.21, 1].
     expected = [0.2065, 1.0] if easy["success_rate"] == 1.0 else [0.0, 0.7935]
     assert easy["success_interval_95"] == pytest.approx(expected, abs=1e-4)
+    claims = out["summary"]["paper_claims"]
+    assert [c["claim"].split()[:3] for c in claims[:2]] == [["every", "easy", "trial"], ["every", "hard", "trial"]]
+    assert claims[0]["holds"] == (easy["success_rate"] == 1.0)
+    assert claims[1]["holds"] is None  # no hard trial ran
     assert (tmp_path / "summary.json").exists()
     seen.clear()
     slag.run_experiment(config, out=tmp_path, trials=1, contingencies=["easy"], progress=lambda s, c: seen.append(c))

@@ -315,6 +315,25 @@ fn an_experiment_draws_figure_3_and_keeps_its_lines_apart() {
     // IHDR: twice the SVG's 980 × 420 px.
     let be = |b: &[u8]| u32::from_be_bytes([b[0], b[1], b[2], b[3]]);
     assert_eq!((be(&png[16..20]), be(&png[20..24])), (1960, 840));
+
+    // The paper's claims, checked against these trials, printed and kept.
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out_dir.join("summary.json")).unwrap())
+            .unwrap();
+    let claims = summary["paper_claims"].as_array().unwrap();
+    assert_eq!(claims.len(), 5, "{claims:?}");
+    let all_easy_succeed = summary["contingencies"]["easy"]["trials"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .all(|t| t["success"] == true);
+    assert_eq!(claims[0]["holds"], all_easy_succeed);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(stdout.contains("the paper's claims:"), "{stdout}");
+    assert!(
+        stdout.contains("every hard trial ends within 2 cm"),
+        "{stdout}"
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }
 

@@ -612,7 +612,11 @@ impl Progress for PyProgress {
 ///     progress: `progress(summary: dict, cached: bool)` after each trial.
 ///
 /// Returns:
-///     dict: `{"trials": [summary dicts], "summary": the experiment summary}`.
+///     dict: `{"trials": [summary dicts], "summary": the experiment summary}`;
+///     the summary is `summary.json`'s: `contingencies` (per name, the
+///     trials, `success_rate` and its `success_interval_95`, medians) and
+///     `paper_claims` (each of the paper's claims, `holds` True / False /
+///     None, with its numbers).
 #[pyfunction]
 #[pyo3(signature = (config = None, *, out, trials = 12, contingencies = vec!["easy".to_string(), "hard".to_string()], jobs = 1, progress = None))]
 pub fn run_experiment<'py>(

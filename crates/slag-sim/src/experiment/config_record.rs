@@ -131,6 +131,7 @@ mod tests {
         let summary = crate::experiment::ExperimentSummary {
             config: with_depth(Some(f64::INFINITY)),
             contingencies: Default::default(),
+            paper_claims: Vec::new(),
         };
         let text = serde_json::to_string(&summary).unwrap();
         assert!(text.contains(r#""max_tip_depth_m":"inf""#), "{text}");

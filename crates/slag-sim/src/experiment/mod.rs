@@ -8,7 +8,8 @@
 //!   them;
 //! * `traces/<contingency>-<seed>.json`: the per-update localisation error
 //!   and `Θ` of each trial (for the figure);
-//! * `summary.json`, `trials.csv`, `summary.md`: written by [`summarise`];
+//! * `summary.json`, `trials.csv`, `summary.md`: written by [`summarise`],
+//!   with the paper's claims checked against the trials ([`paper_claims`]);
 //! * `config.json`: the configuration (see [`config_record`]), which a
 //!   re-run must match.
 //!
@@ -16,9 +17,11 @@
 //! a pure function of its configuration and seed, and the summary orders
 //! trials by contingency and seed.
 
+mod claims;
 pub mod config_record;
 mod summary;
 
+pub use claims::{PaperClaim, paper_claims};
 pub use summary::{ContingencySummary, ExperimentSummary, summarise, wilson_interval};
 
 use std::path::{Path, PathBuf};

@@ -5,6 +5,7 @@ use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
+use super::claims::{PaperClaim, paper_claims};
 use super::write_json_atomic;
 use crate::error::SimError;
 use crate::trial::{TrialConfig, TrialSummary};
@@ -42,6 +43,10 @@ pub struct ExperimentSummary {
     pub config: TrialConfig,
     /// Per contingency (`"easy"`, `"hard"`).
     pub contingencies: BTreeMap<String, ContingencySummary>,
+    /// The paper's claims, checked against these trials
+    /// ([`paper_claims`]); empty in an earlier version's `summary.json`.
+    #[serde(default)]
+    pub paper_claims: Vec<PaperClaim>,
 }
 
 fn unknown_rate() -> [f64; 2] {
@@ -108,12 +113,14 @@ pub fn summarise(
             .or_default()
             .push(t.clone());
     }
+    let contingencies: BTreeMap<String, ContingencySummary> = by
+        .into_iter()
+        .map(|(k, v)| (k, ContingencySummary::new(v)))
+        .collect();
     let summary = ExperimentSummary {
         config: config.clone(),
-        contingencies: by
-            .into_iter()
-            .map(|(k, v)| (k, ContingencySummary::new(v)))
-            .collect(),
+        paper_claims: paper_claims(&contingencies),
+        contingencies,
     };
     write_json_atomic(&dir.join("summary.json"), &summary)?;
     let io = |path: &Path, e: std::io::Error| SimError::Io {
@@ -165,6 +172,10 @@ pub fn summarise(
             c.median_filter_updates, 100.0 * c.median_final_error_m,
             100.0 * c.max_final_error_m, c.trials_with_pushes, c.trials.len()
         ));
+    }
+    md.push_str("The paper's claims (SCENARIO.md), against these trials:\n\n");
+    for claim in &summary.paper_claims {
+        md.push_str(&format!("* {}\n", claim.line()));
     }
     let p = dir.join("trials.csv");
     std::fs::write(&p, csv).map_err(|e| io(&p, e))?;
