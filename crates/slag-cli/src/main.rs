@@ -268,17 +268,7 @@ fn run(cli: Cli) -> Result<()> {
             let summary = summarise(&config, &all, &out)?;
             report::write_experiment_figure(&out)?;
             for (name, c) in &summary.contingencies {
-                println!(
-                    "{name}: success {:.0} % (95 % interval {:.0}–{:.0} %), median filter updates {}, median final error {:.2} cm, max {:.2} cm, {} of {} pushed",
-                    100.0 * c.success_rate,
-                    100.0 * c.success_interval_95[0],
-                    100.0 * c.success_interval_95[1],
-                    c.median_filter_updates,
-                    100.0 * c.median_final_error_m,
-                    100.0 * c.max_final_error_m,
-                    c.trials_with_pushes,
-                    c.trials.len()
-                );
+                println!("{}", c.line(name));
             }
             println!("the paper's claims:");
             for claim in &summary.paper_claims {

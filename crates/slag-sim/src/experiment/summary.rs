@@ -98,6 +98,22 @@ impl ContingencySummary {
             trials,
         }
     }
+
+    /// One line of aggregates for contingency `name`: what `slag
+    /// experiment` prints and `summary.md` ends with.
+    pub fn line(&self, name: &str) -> String {
+        format!(
+            "{name}: success {:.0} % (95 % interval {:.0}–{:.0} %), median filter updates {}, median final error {:.2} cm, max {:.2} cm, {} of {} trials pushed",
+            100.0 * self.success_rate,
+            100.0 * self.success_interval_95[0],
+            100.0 * self.success_interval_95[1],
+            self.median_filter_updates,
+            100.0 * self.median_final_error_m,
+            100.0 * self.max_final_error_m,
+            self.trials_with_pushes,
+            self.trials.len()
+        )
+    }
 }
 
 /// Aggregates `trials` and writes `summary.json`, `trials.csv` and
@@ -166,12 +182,7 @@ pub fn summarise(
     }
     md.push('\n');
     for (name, c) in &summary.contingencies {
-        md.push_str(&format!(
-            "**{name}**: success {:.0} % (95 % interval {:.0}–{:.0} %), median filter updates {}, median final error {:.2} cm, max {:.2} cm, {} of {} trials pushed.\n\n",
-            100.0 * c.success_rate, 100.0 * c.success_interval_95[0], 100.0 * c.success_interval_95[1],
-            c.median_filter_updates, 100.0 * c.median_final_error_m,
-            100.0 * c.max_final_error_m, c.trials_with_pushes, c.trials.len()
-        ));
+        md.push_str(&format!("{}.\n\n", c.line(name)));
     }
     md.push_str("The paper's claims (SCENARIO.md), against these trials:\n\n");
     for claim in &summary.paper_claims {
