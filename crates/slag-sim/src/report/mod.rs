@@ -23,7 +23,7 @@
 //! use slag_sim::trial::TrialConfig;
 //!
 //! let text = commented_toml(&TrialConfig::default())?;
-//! assert!(text.contains("# Number of rays in the fan."));
+//! assert!(text.contains("# Number of rays in the fan, at most 100 000."));
 //! let svg = experiment_figure_svg(&[]);
 //! assert!(svg.starts_with("<?xml"));
 //! # Ok::<(), slag_sim::SimError>(())
