@@ -56,15 +56,16 @@ fn unknown_rate() -> [f64; 2] {
 /// The standard normal quantile of 0.975 (two-sided 95 %).
 const Z_95: f64 = 1.959_963_984_540_054;
 
-/// The Wilson score interval `[lower, upper]` of a binomial proportion,
-/// `successes` of `trials`, at the normal quantile `z`: `(p̂ + z²/2n ± z
-/// √(p̂(1 − p̂)/n + z²/4n²)) / (1 + z²/n)`. Unlike the normal
-/// approximation it stays within `[0, 1]` and is not empty at `p̂ = 0` or
-/// `1`. `[0, 1]` for no trials.
-pub fn wilson_interval(successes: usize, trials: usize, z: f64) -> [f64; 2] {
+/// The 95 % Wilson score interval `[lower, upper]` of a binomial
+/// proportion, `successes` of `trials` (more successes than trials count
+/// as all): `(p̂ + z²/2n ± z √(p̂(1 − p̂)/n + z²/4n²)) / (1 + z²/n)` with
+/// `z = 1.96`. Unlike the normal approximation it stays within `[0, 1]` and
+/// is not empty at `p̂ = 0` or `1`. `[0, 1]` for no trials.
+pub fn wilson_interval(successes: usize, trials: usize) -> [f64; 2] {
     if trials == 0 {
         return unknown_rate();
     }
+    let z = Z_95;
     let n = trials as f64;
     let p = successes.min(trials) as f64 / n;
     let z2 = z * z;
@@ -90,7 +91,7 @@ impl ContingencySummary {
         let successes = trials.iter().filter(|t| t.success).count();
         Self {
             success_rate: successes as f64 / n,
-            success_interval_95: wilson_interval(successes, trials.len(), Z_95),
+            success_interval_95: wilson_interval(successes, trials.len()),
             median_filter_updates: median(trials.iter().map(|t| t.filter_updates as f64).collect()),
             max_final_error_m: trials.iter().map(|t| t.final_error_m).fold(0.0, f64::max),
             median_final_error_m: median(trials.iter().map(|t| t.final_error_m).collect()),
@@ -209,12 +210,12 @@ mod tests {
     /// [0.0061, 0.1718]; and at the ends the interval stays inside [0, 1].
     #[test]
     fn wilson_interval_matches_newcombes_table() {
-        assert!(close(wilson_interval(81, 263, Z_95), [0.2553, 0.3662]));
-        assert!(close(wilson_interval(15, 148, Z_95), [0.0624, 0.1605]));
-        assert!(close(wilson_interval(0, 20, Z_95), [0.0, 0.1611]));
-        assert!(close(wilson_interval(1, 29, Z_95), [0.0061, 0.1718]));
-        let [lo, hi] = wilson_interval(12, 12, Z_95);
+        assert!(close(wilson_interval(81, 263), [0.2553, 0.3662]));
+        assert!(close(wilson_interval(15, 148), [0.0624, 0.1605]));
+        assert!(close(wilson_interval(0, 20), [0.0, 0.1611]));
+        assert!(close(wilson_interval(1, 29), [0.0061, 0.1718]));
+        let [lo, hi] = wilson_interval(12, 12);
         assert!(lo > 0.7 && lo < 0.8 && hi == 1.0, "{lo} {hi}");
-        assert_eq!(wilson_interval(0, 0, Z_95), [0.0, 1.0]);
+        assert_eq!(wilson_interval(0, 0), [0.0, 1.0]);
     }
 }
