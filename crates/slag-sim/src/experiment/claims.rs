@@ -77,34 +77,36 @@ fn not_tested(claim: &str) -> PaperClaim {
     }
 }
 
-/// `seed 2 (13.36 cm), seed 8 (9.28 cm)`.
-fn seeds_with_errors(trials: &[&TrialSummary]) -> String {
-    trials
-        .iter()
-        .map(|t| format!("seed {} ({:.2} cm)", t.seed, 100.0 * t.final_error_m))
-        .collect::<Vec<_>>()
-        .join(", ")
+/// `ok` of `of`, then `suffix`, then the exceptions (`; not seed 2 (13.36
+/// cm), …`); the claim holds when there are none.
+fn tally(claim: &str, ok: usize, of: usize, suffix: &str, exceptions: &[String]) -> PaperClaim {
+    let mut detail = format!("{ok} of {of}{suffix}");
+    if !exceptions.is_empty() {
+        detail.push_str(&format!("; not {}", exceptions.join(", ")));
+    }
+    PaperClaim {
+        claim: claim.into(),
+        holds: Some(exceptions.is_empty()),
+        detail,
+    }
 }
 
 fn below_2_cm(claim: &str, trials: &[TrialSummary]) -> PaperClaim {
     if trials.is_empty() {
         return not_tested(claim);
     }
-    let failed: Vec<&TrialSummary> = trials.iter().filter(|t| !t.success).collect();
-    let ok = trials.len() - failed.len();
-    PaperClaim {
-        claim: claim.into(),
-        holds: Some(failed.is_empty()),
-        detail: if failed.is_empty() {
-            format!("{ok} of {}", trials.len())
-        } else {
-            format!(
-                "{ok} of {}; not {}",
-                trials.len(),
-                seeds_with_errors(&failed)
-            )
-        },
-    }
+    let failed: Vec<String> = trials
+        .iter()
+        .filter(|t| !t.success)
+        .map(|t| format!("seed {} ({:.2} cm)", t.seed, 100.0 * t.final_error_m))
+        .collect();
+    tally(
+        claim,
+        trials.len() - failed.len(),
+        trials.len(),
+        "",
+        &failed,
+    )
 }
 
 fn median_updates(
@@ -128,16 +130,15 @@ fn median_updates(
 
 fn successes_pushed(hard: &[TrialSummary]) -> PaperClaim {
     let claim = "hard trials succeed by pushing (every successful one pushed)";
+    if hard.is_empty() {
+        return not_tested(claim);
+    }
     let successes: Vec<&TrialSummary> = hard.iter().filter(|t| t.success).collect();
     if successes.is_empty() {
         return PaperClaim {
             claim: claim.into(),
-            holds: if hard.is_empty() { None } else { Some(false) },
-            detail: if hard.is_empty() {
-                "no such trials in this experiment".into()
-            } else {
-                "no hard trial succeeded".into()
-            },
+            holds: Some(false),
+            detail: "no hard trial succeeded".into(),
         };
     }
     let unpushed: Vec<String> = successes
@@ -145,20 +146,13 @@ fn successes_pushed(hard: &[TrialSummary]) -> PaperClaim {
         .filter(|t| t.pushes == 0)
         .map(|t| format!("seed {}", t.seed))
         .collect();
-    let pushed = successes.len() - unpushed.len();
-    PaperClaim {
-        claim: claim.into(),
-        holds: Some(unpushed.is_empty()),
-        detail: if unpushed.is_empty() {
-            format!("{pushed} of {} successes pushed", successes.len())
-        } else {
-            format!(
-                "{pushed} of {} successes pushed; not {}",
-                successes.len(),
-                unpushed.join(", ")
-            )
-        },
-    }
+    tally(
+        claim,
+        successes.len() - unpushed.len(),
+        successes.len(),
+        " successes pushed",
+        &unpushed,
+    )
 }
 
 #[cfg(test)]
