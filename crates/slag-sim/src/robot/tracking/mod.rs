@@ -152,7 +152,8 @@ impl BoxTracking {
     /// sections, checked) on the fitted front `line`.
     pub fn new(config: &ScenarioConfig, line: FrontLine) -> Result<Self, SimError> {
         config.geometry.validate()?;
-        config.laser.validate()?;
+        // (`Laser::new` checks the laser's settings.)
+        let laser = Laser::new(&config.laser)?;
         config.filter.validate(config)?;
         if !(line.origin.coords.iter().all(|v| v.is_finite()) && line.angle_rad.is_finite()) {
             return Err(SimError::InvalidScene {
@@ -162,7 +163,6 @@ impl BoxTracking {
         let grid = Arc::new(config.filter.grid.to_grid()?);
         let layout = GridLayout::new(&grid)
             .map_err(|e| SimError::invalid_config("filter.grid", e.to_string()))?;
-        let laser = Laser::new(&config.laser)?;
         let dirs = laser
             .angles()
             .iter()
