@@ -262,8 +262,9 @@ def test_map_error_is_the_map_corners_distance_to_the_true_corner(short_trial):
 
 @pytest.fixture(scope="module")
 def pushing_trial():
-    # Hard case, seed 5: the paddle reaches the occluder at update 62 and
-    # pushes it for 15 updates (a couple of seconds in the dev build).
+    # Hard case, seed 5: the paddle reaches the occluder at update 96 and
+    # pushes it 8 mm in two contacts by update 101 (a couple of seconds in
+    # the dev build).
     config = slag.Config({"planner": {"controller": {"max_updates": 100}}})
     return slag.run_trial(config, 5, contingency="hard")
 

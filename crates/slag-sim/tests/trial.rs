@@ -158,8 +158,9 @@ fn a_streamed_trial_is_its_result_and_its_live_log_the_logged_result() {
 }
 
 /// Hard seed 92 pushes the target (its belief was sure of a corner right
-/// of the true one; without re-localisation the trial ends 18.7 cm off,
-/// the target pushed 18.3 cm). Re-localising (the default), the trial
+/// of the true one; without re-localisation the trial ends 7.4 cm off,
+/// the target pushed 5.3 cm; 18.7 and 18.3 cm with the depth limit of
+/// before 2026-12-21). Re-localising (the default), the trial
 /// stops, refits the face and still reaches the true corner; the records
 /// stay numbered as one trial, each placed on the line it was made on, and
 /// the live log equals the post-hoc log of the result.
@@ -247,19 +248,21 @@ fn deepest_and_turn(result: &slag_sim::trial::TrialResult) -> (f64, f64) {
 /// right end, takes the tip 19.6 cm behind the line and turns the occluder
 /// 0.42 rad, beyond the filter grid's ±0.2 rad; the belief, localised to 3
 /// mm mid-push, loses the corner, the paddle then shoves the target 15 cm
-/// and the trial ends 6.4 cm off. With the default limit (the grid's
-/// deepest `dy`, 0.108 m) the tip stops at that depth, the occluder turns
-/// 0.185 rad, and the trial ends 1.1 cm from the corner.
+/// and the trial ends 6.4 cm off. With the default limit (0.04 m) the tip
+/// stops at that depth, the occluder turns 0.087 rad, and the trial ends
+/// 0.2 cm from the corner (with the grid's deepest `dy`, 0.108 m, the
+/// default until 2026-12-21: 0.185 rad and 1.1 cm).
 #[test]
-fn the_tip_stays_within_the_grid_depth_and_the_occluder_within_its_turn() {
+fn the_tip_stays_within_the_depth_limit_and_the_occluder_within_the_grids_turn() {
     let config = TrialConfig::default();
     let limited = run_trial(&config, Contingency::Hard, 5).unwrap();
     let (deepest, turn) = deepest_and_turn(&limited);
-    let limit = config.planner.max_tip_depth_m(&config.scenario);
-    assert_eq!(limit, config.scenario.filter.grid.dy_m.max);
+    let limit = config.planner.max_tip_depth_m;
+    assert!(limit < config.scenario.filter.grid.dy_m.max);
     // One control step of numerical slack (the physics steps the paddle).
     assert!(deepest <= limit + 1e-3, "tip {deepest} m deep");
-    assert!(turn < 0.2, "the occluder turned {turn} rad");
+    let grid_turn = config.scenario.filter.grid.dtheta_rad.max;
+    assert!(turn < grid_turn, "the occluder turned {turn} rad");
     assert!(limited.summary.success, "{:?}", limited.summary);
 
     let off = TrialConfig::from_toml_str("[planner]\nmax_tip_depth_m = inf\n").unwrap();
@@ -367,12 +370,11 @@ fn resuming_with_another_configuration_is_an_error() {
             .contains("lacks `planner.action_repeat`: written by an older version"),
         "{err}"
     );
-    // No depth limit (`inf`) is another configuration than the default
-    // (unset: the grid's depth); serde_json alone wrote both as `null`, and
-    // the first resumed the second's trials.
+    // No depth limit (`inf`) is another configuration than the default;
+    // serde_json alone writes `inf` as `null`, which reads back as unset.
     std::fs::write(dir.join("config.json"), &written).unwrap();
     let mut unlimited = config.clone();
-    unlimited.planner.max_tip_depth_m = Some(f64::INFINITY);
+    unlimited.planner.max_tip_depth_m = f64::INFINITY;
     let err = run_experiment(&plan(&unlimited), &Count::default()).unwrap_err();
     assert!(err.to_string().contains("planner.max_tip_depth_m"), "{err}");
     let _ = std::fs::remove_dir_all(&dir);
@@ -388,10 +390,27 @@ fn resuming_with_another_configuration_is_an_error() {
         "the same configuration resumes"
     );
     assert!(run_experiment(&plan(&config), &Count::default()).is_err());
-    // A file of the version before, with `null` for the unset setting,
-    // still resumes the default.
+    // Versions before 2026-12-21 left the depth limit unset (then: the
+    // grid's deepest `dy`), absent or `null` in their file: their trials
+    // are not the default's.
+    for unset in [None, Some(serde_json::Value::Null)] {
+        let mut before: serde_json::Value = serde_json::from_str(&written).unwrap();
+        let planner = before["planner"].as_object_mut().unwrap();
+        planner.remove("max_tip_depth_m");
+        if let Some(null) = unset {
+            planner.insert("max_tip_depth_m".into(), null);
+        }
+        std::fs::write(dir.join("config.json"), before.to_string()).unwrap();
+        let err = run_experiment(&plan(&config), &Count::default()).unwrap_err();
+        assert!(
+            err.to_string()
+                .contains("lacks `planner.max_tip_depth_m`: written by an older version"),
+            "{err}"
+        );
+    }
+    // An optional setting's `null` (as those versions wrote it) is unset.
     let mut before: serde_json::Value = serde_json::from_str(&written).unwrap();
-    before["planner"]["max_tip_depth_m"] = serde_json::Value::Null;
+    before["scenario"]["filter"]["beam"]["max_range_m"] = serde_json::Value::Null;
     std::fs::write(dir.join("config.json"), before.to_string()).unwrap();
     let count = Count::default();
     run_experiment(&plan(&config), &count).unwrap();
@@ -430,7 +449,7 @@ fn bad_trial_configuration_names_the_field() {
         );
     }
     let c = TrialConfig::from_toml_str("[planner]\nmax_tip_depth_m = 0.05\n").unwrap();
-    assert_eq!(c.planner.max_tip_depth_m(&c.scenario), 0.05);
+    assert_eq!(c.planner.max_tip_depth_m, 0.05);
     let err = TrialConfig::from_toml_str("[planner]\nactoin_repeat = 3\n").unwrap_err();
     assert!(err.to_string().contains("actoin_repeat"), "{err}");
     // A partial table keeps the box planner's defaults for what it omits.

@@ -187,7 +187,7 @@ pub struct BeamConfig {
     pub profile_box_widths: bool,
     /// How, with `bin_width_spread`, a cell's occluder offset within its
     /// `dy` and `dθ` bins is accounted for (see [`OccluderOffset`]).
-    /// Default `across_scans` (choice; see the README's measurements).
+    /// Default `across_scans` (choice; see docs/measurements.md).
     pub occluder_offset: OccluderOffset,
     /// With `bin_width_spread`, whether a front face's end (a box's corner)
     /// is spread along the face over the cell's `s` (target) and `s + dx`
@@ -199,7 +199,7 @@ pub struct BeamConfig {
     /// defaults on seeds 0–71 against the defaults before 2026-12-17 — the
     /// paper's grid, corners spread per ray, `all_cells`, no guard: easy
     /// 71/72 against 70/72, hard 52/72 against 37/72; the belief before
-    /// any box moves is much better calibrated, see the README).
+    /// any box moves is much better calibrated, see docs/measurements.md).
     pub corner_spread: bool,
     /// With `occluder_offset = "across_scans"`, which cells' remembered
     /// offset evidence a push forgets: `all_cells` (any push clears every
@@ -376,7 +376,7 @@ pub struct RansacConfig {
     /// so the fit's error (from one scan, ≈ 0.75° and 1.5 mm) is charged on
     /// every later ray the target explains; averaging `N` scans divides it
     /// by `√N`. Default `10` (choice, measured: with one scan, the paper's
-    /// setting, easy 11/12 and hard 6/12; see the README).
+    /// setting, easy 11/12 and hard 6/12; see docs/measurements.md).
     pub initial_scans: usize,
 }
 

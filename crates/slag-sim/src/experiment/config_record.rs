@@ -3,9 +3,9 @@
 //!
 //! serde_json writes both an unset optional setting and a non-finite
 //! number as `null`. So a directory run with `planner.max_tip_depth_m =
-//! inf` (no depth limit) and one run with it unset (the grid's depth) had
-//! the same `config.json`, and the resume check took one's trials for the
-//! other's. The record goes through TOML's data model instead, as
+//! inf` (no depth limit) and one run with it unset (then: the grid's
+//! depth) had the same `config.json`, and the resume check took one's
+//! trials for the other's. The record goes through TOML's data model instead, as
 //! `slag config` and `--config` do: an unset setting is absent, and a
 //! non-finite number is the string `"inf"`, `"-inf"` or `"nan"` (no string
 //! setting takes those values).
@@ -107,29 +107,43 @@ pub(crate) fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<TrialConfig
 mod tests {
     use super::*;
 
-    fn with_depth(depth: Option<f64>) -> TrialConfig {
+    fn with_depth(depth: f64) -> TrialConfig {
         let mut config = TrialConfig::default();
         config.planner.max_tip_depth_m = depth;
         config
     }
 
+    fn with_max_range(range: Option<f64>) -> TrialConfig {
+        let mut config = TrialConfig::default();
+        config.scenario.filter.beam.max_range_m = range;
+        config
+    }
+
     #[test]
     fn unset_and_infinite_settings_have_different_records_that_read_back() {
-        let unset = to_record(&with_depth(None)).unwrap();
-        let inf = to_record(&with_depth(Some(f64::INFINITY))).unwrap();
+        let unset = to_record(&with_max_range(None)).unwrap();
+        let inf = to_record(&with_max_range(Some(f64::INFINITY))).unwrap();
         assert_ne!(unset, inf);
-        assert!(unset["planner"].get("max_tip_depth_m").is_none());
-        assert_eq!(inf["planner"]["max_tip_depth_m"], "inf");
-        assert_eq!(from_record(unset).unwrap(), with_depth(None));
-        assert_eq!(from_record(inf).unwrap(), with_depth(Some(f64::INFINITY)));
-        let finite = with_depth(Some(0.05));
+        let beam = |r: &serde_json::Value| r["scenario"]["filter"]["beam"].clone();
+        assert!(beam(&unset).get("max_range_m").is_none());
+        assert_eq!(beam(&inf)["max_range_m"], "inf");
+        assert_eq!(from_record(unset).unwrap(), with_max_range(None));
+        assert_eq!(
+            from_record(inf).unwrap(),
+            with_max_range(Some(f64::INFINITY))
+        );
+        let no_limit = with_depth(f64::INFINITY);
+        let record = to_record(&no_limit).unwrap();
+        assert_eq!(record["planner"]["max_tip_depth_m"], "inf");
+        assert_eq!(from_record(record).unwrap(), no_limit);
+        let finite = with_depth(0.05);
         assert_eq!(from_record(to_record(&finite).unwrap()).unwrap(), finite);
     }
 
     #[test]
     fn a_summary_keeps_an_infinite_setting() {
         let summary = crate::experiment::ExperimentSummary {
-            config: with_depth(Some(f64::INFINITY)),
+            config: with_depth(f64::INFINITY),
             contingencies: Default::default(),
             paper_claims: Vec::new(),
         };
@@ -142,7 +156,7 @@ mod tests {
     #[test]
     fn an_earlier_versions_null_reads_as_unset() {
         let mut record = to_record(&TrialConfig::default()).unwrap();
-        record["planner"]["max_tip_depth_m"] = serde_json::Value::Null;
+        record["scenario"]["filter"]["beam"]["max_range_m"] = serde_json::Value::Null;
         assert_eq!(from_record(record).unwrap(), TrialConfig::default());
     }
 }

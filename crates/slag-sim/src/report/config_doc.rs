@@ -234,7 +234,7 @@ const DOCS: &[(&str, &str)] = &[
     ),
     (
         "scenario.filter.beam.corner_spread",
-        "With `bin_width_spread`, whether a front face's end (a box's corner) is spread along the face over the cell's `s` (target) and `s + dx` (occluder) bins on every ray. Spread independently per ray, two pressed corners leave rays near them a chance of a gap between the boxes on every scan, and the belief over `s` settles on one bin of a flush pair; `false` puts the corners at the cell centre. Default `false` (measured with the other defaults on seeds 0–71 against the defaults before 2026-12-17 — the paper's grid, corners spread per ray, `all_cells`, no guard: easy 71/72 against 70/72, hard 52/72 against 37/72; the belief before any box moves is much better calibrated, see the README).",
+        "With `bin_width_spread`, whether a front face's end (a box's corner) is spread along the face over the cell's `s` (target) and `s + dx` (occluder) bins on every ray. Spread independently per ray, two pressed corners leave rays near them a chance of a gap between the boxes on every scan, and the belief over `s` settles on one bin of a flush pair; `false` puts the corners at the cell centre. Default `false` (measured with the other defaults on seeds 0–71 against the defaults before 2026-12-17 — the paper's grid, corners spread per ray, `all_cells`, no guard: easy 71/72 against 70/72, hard 52/72 against 37/72; the belief before any box moves is much better calibrated, see docs/measurements.md).",
     ),
     (
         "scenario.filter.beam.offset_memory_reset",
@@ -327,7 +327,7 @@ const DOCS: &[(&str, &str)] = &[
     ),
     (
         "planner.max_tip_depth_m",
-        "The deepest the paddle's tip goes behind the target's fitted front line (m): a control step that would take it deeper goes no deeper. Unset: `scenario.filter.grid.dy_m.max`, the deepest occluder the filter's grid holds (its push model translates the occluder without turning it, and a deep push at the occluder's end turns it beyond the grid's `dθ`); `inf` never limits it (the paper's robot). Default: unset (choice, measured: hard seeds 0–287 185 / 288 against 173 / 288 with `inf`, 13 trials won and 1 lost, failures of 10 cm or more 17 against 19; easy seeds 0–143 unchanged).",
+        "The deepest the paddle's tip goes behind the target's fitted front line (m): a control step that would take it deeper goes no deeper (a deep push at the occluder's end turns it beyond the filter grid's `dθ`, and a push at a wrongly believed occluder moves the target). `inf` never limits it (the paper's robot). Default `0.04` (choice, measured: hard seeds 0–431 286 / 432 against 276 / 432 with the grid's deepest `dy`, 0.108 m, the default until 2026-12-21, 18 trials won and 8 lost; 0.108 m gave 185 / 288 against 173 / 288 with `inf` on seeds 0–287; easy seeds 0–143 unchanged).",
     ),
     (
         "planner.relocalise",
@@ -523,7 +523,6 @@ const OPTIONAL: &[(&str, &str)] = &[
     ("scenario.filter.beam.max_range_m", "1.0"),
     ("scenario.filter.nominal_width_m", "0.185"),
     ("scenario.filter.nominal_depth_m", "0.15"),
-    ("planner.max_tip_depth_m", "0.108"),
 ];
 
 /// The comment of the interval and grid-axis keys, which mean the same in

@@ -6,7 +6,6 @@ use slag_core::planner::{
     ControllerSettings, DivergenceTest, GoalTest, PlannerSettings, ReplanHorizon,
 };
 
-use crate::config::ScenarioConfig;
 use crate::error::SimError;
 use crate::robot::PlanningModelConfig;
 
@@ -47,13 +46,13 @@ pub struct BoxPlannerConfig {
     pub target_guard_probability: f64,
     /// The deepest the paddle's tip goes behind the target's fitted front
     /// line (m): a control step that would take it deeper goes no deeper
-    /// (see `trial::guard`). Unset: `scenario.filter.grid.dy_m.max`, the
-    /// deepest occluder the filter's grid holds; `inf` never limits it
-    /// (the paper's robot). Default: unset (choice, measured: hard seeds
-    /// 0–287 185 / 288 against 173 / 288 with `inf`, 13 trials won and 1
-    /// lost, failures of 10 cm or more 17 against 19; easy seeds 0–143
-    /// unchanged).
-    pub max_tip_depth_m: Option<f64>,
+    /// (see `trial::guard`). `inf` never limits it (the paper's robot).
+    /// Default `0.04` (choice, measured: hard seeds 0–431 286 / 432 against
+    /// 276 / 432 with the filter grid's deepest `dy`, 0.108 m, the default
+    /// until 2026-12-21: 18 trials won and 8 lost, a gain in each block of
+    /// 144 seeds; 0.108 m itself gave 185 / 288 against 173 / 288 with
+    /// `inf` on seeds 0–287; easy seeds 0–143 unchanged).
+    pub max_tip_depth_m: f64,
     /// Re-localise when the target is seen to have moved off its fitted
     /// line (see `trial::target_motion`). Default: on, at most twice.
     pub relocalise: RelocaliseConfig,
@@ -112,20 +111,13 @@ impl Default for BoxPlannerConfig {
             action_repeat: 5,
             seeds: true,
             target_guard_probability: 0.05,
-            max_tip_depth_m: None,
+            max_tip_depth_m: 0.04,
             relocalise: RelocaliseConfig::default(),
         }
     }
 }
 
 impl BoxPlannerConfig {
-    /// The tip's depth limit (m): [`BoxPlannerConfig::max_tip_depth_m`],
-    /// else the grid's deepest `dy`.
-    pub fn max_tip_depth_m(&self, scenario: &ScenarioConfig) -> f64 {
-        self.max_tip_depth_m
-            .unwrap_or(scenario.filter.grid.dy_m.max)
-    }
-
     /// Checks every field, naming the first bad one (`planner.…`).
     pub fn validate(&self) -> Result<(), SimError> {
         self.controller.validate().map_err(|e| match e {
@@ -171,9 +163,8 @@ impl BoxPlannerConfig {
                 format!("need 0 ≤ p < 1, got {p}"),
             ));
         }
-        if let Some(d) = self.max_tip_depth_m
-            && (d.is_nan() || d <= 0.0)
-        {
+        let d = self.max_tip_depth_m;
+        if d.is_nan() || d <= 0.0 {
             return Err(SimError::invalid_config(
                 "planner.max_tip_depth_m",
                 format!("need a depth > 0 (inf: no limit), got {d}"),

@@ -220,7 +220,7 @@ pub fn run_trial_observed(
         if config.planner.seeds {
             controller = controller.with_seeds(&seeds);
         }
-        let max_depth_m = config.planner.max_tip_depth_m(scenario);
+        let max_depth_m = config.planner.max_tip_depth_m;
         if p_max > 0.0 || max_depth_m < f64::INFINITY {
             let axis = scenario.filter.grid.s_m;
             world.set_guard(guard::TargetGuard::new(
