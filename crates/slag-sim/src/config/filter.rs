@@ -441,6 +441,14 @@ pub struct FilterConfig {
     /// and only those the scans since have refuted further are skipped.
     /// `0` evaluates every cell.
     pub skip_below: f64,
+    /// Whether the push model also pushes the occluder through its right
+    /// side face (the seam's side), when the paddle moving left along the
+    /// line catches it with its left edge (see [`crate::robot::PushModel`]).
+    /// Default `true` (measured with the other defaults: hard seeds 0–431 295
+    /// / 432 against 286 / 432 without, 25 trials won and 16 lost, no block
+    /// of 144 seeds worse; easy seeds 0–143 unchanged; filtering ≈ 1.15× per
+    /// update).
+    pub side_pushes: bool,
 }
 
 impl Default for FilterConfig {
@@ -454,6 +462,7 @@ impl Default for FilterConfig {
             ransac: RansacConfig::default(),
             pressed_prior: 0.0,
             skip_below: 1e-250,
+            side_pushes: true,
         }
     }
 }

@@ -15,11 +15,24 @@
 //! occluder translates by `δ f₂`: its face ends at the paddle's edge (no
 //! slip).
 //!
+//! **Side pushes** (`filter.side_pushes`). The paddle's front edge lies
+//! along the world `x` axis and the boxes' line is tilted, so with its tip
+//! at the line the edge's left corner is `(w_paddle/2)|sin θ|` behind it
+//! (≈ 1.7 mm at the scenario's ≈ 0.34 rad): moving left along the line it
+//! catches the right side face of an occluder pressed flush (the face at
+//! the seam, from `O` back along `f₂`). When the paddle moved left
+//! (`(tip_after − tip_before)·f₁ < 0`) and its left edge (the front-left
+//! corner and the edge back from it, over the paddle's length) lies
+//! beside that face (`(p − O)·f₂ ∈ [0, D]`, `D` =
+//! `filter.nominal_depth_m`) and past it by `δ = max −(p − O)·f₁ ∈ (0, W]`,
+//! the occluder translates by `−δ f₁`: its side face ends at the paddle's
+//! edge. A front push takes precedence.
+//!
 //! **Left out, on purpose:** rotation (a push off the centre of friction
 //! turns the box; the model only translates it and leaves the turn to the
 //! process noise, `filter.process_noise`), pushes through the occluder's
-//! side faces, the occluder pushing the target, and any push of the target
-//! (assumed not pushed: `s` never changes).
+//! left side face, the occluder pushing the target, and any push of the
+//! target (assumed not pushed: `s` never changes).
 
 use nalgebra::{Point2, Vector2};
 use serde::{Deserialize, Serialize};
@@ -38,18 +51,90 @@ pub struct PushModel {
     pub nominal_depth_m: f64,
     /// Half the paddle's width (m).
     pub paddle_half_width_m: f64,
+    /// The paddle's length (m): how far back from the front edge its left
+    /// edge can meet an occluder's side face.
+    pub paddle_length_m: f64,
+    /// Whether the paddle's left edge pushes the occluder through its
+    /// right side face (see the module documentation).
+    pub side_pushes: bool,
 }
 
 impl PushModel {
     /// The model of `config` (`filter.nominal_width_m`,
-    /// `filter.nominal_depth_m`, `geometry.paddle_width_m`).
+    /// `filter.nominal_depth_m`, `filter.side_pushes`,
+    /// `geometry.paddle_width_m`, `geometry.paddle_length_m`).
     pub fn new(config: &ScenarioConfig) -> Self {
         let size = config.filter.nominal_size(config);
         Self {
             nominal_width_m: size.width_m,
             nominal_depth_m: size.depth_m,
             paddle_half_width_m: 0.5 * config.geometry.paddle_width_m,
+            paddle_length_m: config.geometry.paddle_length_m,
+            side_pushes: config.filter.side_pushes,
         }
+    }
+
+    /// How far the paddle's left edge, with the tip at `tip`, lies past the
+    /// right side face of an occluder with front-right corner `corner` and
+    /// face direction `along` (m, the deepest point of the edge beside the
+    /// face; negative: right of it), or `None` when no part of the edge is
+    /// beside the face (`(p − O)·f₂ ∈ [0, D]`).
+    pub fn side_penetration(
+        &self,
+        corner: &Point2<f64>,
+        along: &Vector2<f64>,
+        tip: &Point2<f64>,
+    ) -> Option<f64> {
+        let normal = Vector2::new(-along.y, along.x);
+        let front_left = tip - Vector2::new(self.paddle_half_width_m, 0.0);
+        let (x, t) = (
+            (front_left - corner).dot(along),
+            (front_left - corner).dot(&normal),
+        );
+        // Back along the edge (world −y) by λ: x − λ sin, t − λ cos.
+        let (sin, cos) = (along.y, normal.y);
+        if cos.is_nan() || cos <= 0.0 {
+            return None;
+        }
+        let lo = ((t - self.nominal_depth_m) / cos).max(0.0);
+        let hi = (t / cos).min(self.paddle_length_m);
+        // (NaN is no contact.)
+        if lo.is_nan() || hi.is_nan() || lo > hi {
+            return None;
+        }
+        Some((lo * sin - x).max(hi * sin - x))
+    }
+
+    /// The side push of [`PushModel::push`] (see the module
+    /// documentation), for an occluder with corner `corner` and direction
+    /// `along`: the distance it moves along `−f₁`.
+    fn side_push(
+        &self,
+        corner: &Point2<f64>,
+        along: &Vector2<f64>,
+        tip_before: &Point2<f64>,
+        tip_after: &Point2<f64>,
+    ) -> Option<f64> {
+        if !self.side_pushes {
+            return None;
+        }
+        let advance = -(tip_after - tip_before).dot(along);
+        // (NaN never pushes.)
+        if advance.is_nan() || advance <= 0.0 {
+            return None;
+        }
+        let depth = self.side_penetration(corner, along, tip_after)?;
+        if depth.is_nan() || depth <= 0.0 || depth > self.nominal_width_m {
+            return None;
+        }
+        // Not when the paddle was already past the whole box.
+        if self
+            .side_penetration(corner, along, tip_before)
+            .is_some_and(|d| d >= self.nominal_width_m)
+        {
+            return None;
+        }
+        Some(depth)
     }
 
     /// How far the paddle's front edge with the tip at `tip` lies beyond
@@ -70,7 +155,11 @@ impl PushModel {
     /// from `tip_before` to `tip_after`. Conservative: `false` means none
     /// is pushed. Per orientation, a push needs the tip to advance along the
     /// face normal and to end past the face; the penetration is affine in
-    /// `(u, dy)`, so its largest value is at a corner of the box.
+    /// `(u, dy)`, so its largest value is at a corner of the box. A side
+    /// push needs the tip to move left along the face and the paddle's
+    /// front-left corner not in front of every occluder's face, nor right
+    /// of every occluder's side by more than the paddle's length (both
+    /// affine in `(u, dy)`).
     pub(crate) fn may_push_any(
         &self,
         geometry: &BeliefGeometry,
@@ -96,7 +185,26 @@ impl PushModel {
                 - (dy.0 * b).min(dy.1 * b);
             // (NaN never pushes, as in `push`.)
             deepest > 0.0
-        })
+        }) || (self.side_pushes
+            && dthetas.iter().any(|&dtheta| {
+                let angle = line.angle_rad + dtheta;
+                let along = Vector2::new(angle.cos(), angle.sin());
+                let normal = Vector2::new(-along.y, along.x);
+                let advance = -(tip_after - tip_before).dot(&along);
+                if advance.is_nan() || advance <= 0.0 {
+                    return false;
+                }
+                let front_left = tip_after - Vector2::new(self.paddle_half_width_m, 0.0);
+                let (mut t_max, mut x_min) = (f64::NEG_INFINITY, f64::INFINITY);
+                for u in [u.0, u.1] {
+                    for dy in [dy.0, dy.1] {
+                        let corner = base + u * e1 + dy * e2;
+                        t_max = t_max.max((front_left - corner).dot(&normal));
+                        x_min = x_min.min((front_left - corner).dot(&along));
+                    }
+                }
+                t_max >= 0.0 && x_min < self.paddle_length_m
+            }))
     }
 
     /// The uncertain state `w = (s, dx, dy, dθ)` after the paddle tip moved
@@ -118,19 +226,25 @@ impl PushModel {
         let angle = geometry.occluder_angle(w);
         let along = Vector2::new(angle.cos(), angle.sin());
         let normal = Vector2::new(-along.y, along.x);
+        // Translate the corner by −δ f₁: in the target frame (e₁, e₂),
+        // −δ (cos dθ, sin dθ).
+        let side = || {
+            self.side_push(&corner, &along, tip_before, tip_after)
+                .map(|d| [s, dx - d * dtheta.cos(), dy - d * dtheta.sin(), dtheta])
+        };
         let depth_after = self.penetration(&corner, &normal, tip_after);
         let advance = (tip_after - tip_before).dot(&normal);
         // (NaN never pushes.)
         if depth_after.is_nan() || depth_after <= 0.0 || advance.is_nan() || advance <= 0.0 {
-            return None;
+            return side();
         }
         if self.penetration(&corner, &normal, tip_before) >= self.nominal_depth_m {
-            return None;
+            return side();
         }
         let a = (tip_after - corner).dot(&along);
         let h = self.paddle_half_width_m;
         if a < -self.nominal_width_m - h || a > h {
-            return None;
+            return side();
         }
         // Translate the corner by δ f₂; in the target frame (e₁, e₂) that is
         // δ (f₂·e₁, f₂·e₂) = δ (−sin dθ, cos dθ).
@@ -154,6 +268,8 @@ mod tests {
             nominal_width_m: 0.185,
             nominal_depth_m: 0.15,
             paddle_half_width_m: 0.005,
+            paddle_length_m: 0.1,
+            side_pushes: true,
         }
     }
 
@@ -226,5 +342,65 @@ mod tests {
         );
         assert_eq!(pushed[3], w[3]);
         assert_eq!(pushed[0], w[0]);
+    }
+
+    /// On a tilted line, the tip moving left along it from right of a
+    /// flush occluder's corner: the edge's left corner, 1.5 mm behind the
+    /// line, crosses the occluder's right side face, which then ends at
+    /// the paddle's left edge (moved along its face, not turned).
+    #[test]
+    fn moving_left_along_the_line_pushes_the_side_face_to_the_paddle_edge() {
+        let g = geometry(0.3);
+        let w = [0.0, 0.0, 0.0, 0.0];
+        let m = model();
+        let corner = g.occluder_corner(&w);
+        let along = Vector2::new(0.3f64.cos(), 0.3f64.sin());
+        let normal = Vector2::new(-along.y, along.x);
+        // (Backing out by 0.1 mm: no front push, whatever the rounding.)
+        let before = corner + 0.012 * along;
+        let after = corner + 0.002 * along - 1e-4 * normal;
+        assert!(m.side_penetration(&corner, &along, &before).unwrap() < 0.0);
+        let depth = m.side_penetration(&corner, &along, &after).unwrap();
+        // Left corner x = 0.002 − 0.005 cos 0.3, depth t = 0.005 sin 0.3 −
+        // 1e-4; the edge back from it is beside the face for λ ≤ t / cos.
+        let (x, t) = (0.002 - 0.005 * 0.3f64.cos(), 0.005 * 0.3f64.sin() - 1e-4);
+        let expected = t / 0.3f64.cos() * 0.3f64.sin() - x;
+        assert!((depth - expected).abs() < 1e-12, "{depth} vs {expected}");
+        let pushed = m.push(&g, &w, &before, &after).unwrap();
+        let moved = g.occluder_corner(&pushed) - corner;
+        assert!(moved.perp(&along).abs() < 1e-12, "{moved}");
+        assert!((moved.dot(&along) + depth).abs() < 1e-12, "{moved}");
+        assert_eq!((pushed[0], pushed[3]), (w[0], w[3]));
+        let at = m
+            .side_penetration(&g.occluder_corner(&pushed), &along, &after)
+            .unwrap();
+        assert!(at.abs() < 1e-12, "{at}");
+    }
+
+    #[test]
+    fn no_side_push_moving_right_in_front_of_the_face_or_when_off() {
+        let g = geometry(0.3);
+        let w = [0.0, 0.0, 0.0, 0.0];
+        let corner = g.occluder_corner(&w);
+        let along = Vector2::new(0.3f64.cos(), 0.3f64.sin());
+        let normal = Vector2::new(-along.y, along.x);
+        let (right, left) = (
+            corner + 0.012 * along,
+            corner + 0.002 * along - 1e-4 * normal,
+        );
+        let m = model();
+        assert!(m.push(&g, &w, &right, &left).is_some());
+        // Moving right.
+        assert!(m.push(&g, &w, &left, &right).is_none());
+        // 1 cm in front of the line: no part of the edge beside the face.
+        let (r, l) = (right - 0.01 * normal, left - 0.01 * normal);
+        assert!(m.side_penetration(&corner, &along, &l).is_none());
+        assert!(m.push(&g, &w, &r, &l).is_none());
+        // Side pushes off.
+        let off = PushModel {
+            side_pushes: false,
+            ..m
+        };
+        assert!(off.push(&g, &w, &right, &left).is_none());
     }
 }
