@@ -26,7 +26,9 @@
 //! beside that face (`(p − O)·f₂ ∈ [0, D]`, `D` =
 //! `filter.nominal_depth_m`) and past it by `δ = max −(p − O)·f₁ ∈ (0, W]`,
 //! the occluder translates by `−δ f₁`: its side face ends at the paddle's
-//! edge. A front push takes precedence.
+//! edge. It takes precedence over a front push when the edge was beside
+//! the side face and right of it before the step (it enters through the
+//! side, however little it also moved into the front face).
 //!
 //! **Left out, on purpose:** rotation (a push off the centre of friction
 //! turns the box; the model only translates it and leaves the turn to the
@@ -39,6 +41,10 @@ use serde::{Deserialize, Serialize};
 
 use super::{BeliefGeometry, UNCERTAIN_DIM};
 use crate::config::ScenarioConfig;
+
+/// How far past a face (m) an edge may be and still count as at it: the
+/// rounding left by a push that ended the face at the edge.
+const SAME_FACE_M: f64 = 1e-9;
 
 /// The front-face pushing model's parameters.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -232,6 +238,16 @@ impl PushModel {
             self.side_push(&corner, &along, tip_before, tip_after)
                 .map(|d| [s, dx - d * dtheta.cos(), dy - d * dtheta.sin(), dtheta])
         };
+        // An edge that was beside the side face and right of it (within
+        // rounding of a previous side push) enters through that face, however
+        // little the step also moved into the front one.
+        if self
+            .side_penetration(&corner, &along, tip_before)
+            .is_some_and(|d| d <= SAME_FACE_M)
+            && let Some(pushed) = side()
+        {
+            return Some(pushed);
+        }
         let depth_after = self.penetration(&corner, &normal, tip_after);
         let advance = (tip_after - tip_before).dot(&normal);
         // (NaN never pushes.)
@@ -375,6 +391,13 @@ mod tests {
             .side_penetration(&g.occluder_corner(&pushed), &along, &after)
             .unwrap();
         assert!(at.abs() < 1e-12, "{at}");
+        // Moving a little into the boxes as well, the edge still enters
+        // through the side face (it was beside it, right of it).
+        let into = corner + 0.002 * along + 1e-4 * normal;
+        let pushed = m.push(&g, &w, &before, &into).unwrap();
+        let moved = g.occluder_corner(&pushed) - corner;
+        assert!(moved.perp(&along).abs() < 1e-12, "{moved}");
+        assert!(moved.dot(&along) < -0.003, "{moved}");
     }
 
     #[test]
