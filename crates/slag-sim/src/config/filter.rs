@@ -444,8 +444,8 @@ pub struct FilterConfig {
     /// Whether the push model also pushes the occluder through its right
     /// side face (the seam's side), when the paddle moving left along the
     /// line catches it with its left edge (see [`crate::robot::PushModel`]).
-    /// Default `true` (measured with the other defaults: hard seeds 0–431 295
-    /// / 432 against 286 / 432 without, 25 trials won and 16 lost, no block
+    /// Default `true` (measured with the other defaults: hard seeds 0–431 296
+    /// / 432 against 286 / 432 without, 25 trials won and 15 lost, no block
     /// of 144 seeds worse; easy seeds 0–143 unchanged; filtering ≈ 1.15× per
     /// update).
     pub side_pushes: bool,

@@ -258,7 +258,7 @@ const DOCS: &[(&str, &str)] = &[
     ),
     (
         "scenario.filter.side_pushes",
-        "Whether the push model also pushes the occluder through its right side face (the seam's side): the paddle's front edge lies along world `x` and the line is tilted, so with the tip at the line its left corner is ≈ 1.7 mm behind it, and moving left along the line it catches a flush occluder's corner; the occluder then translates along its face to the paddle's left edge (no turn). Default `true` (measured with the other defaults: hard seeds 0–431 295 / 432 against 286 / 432 without, 25 trials won and 16 lost, no block of 144 seeds worse; easy seeds 0–143 unchanged; filtering ≈ 1.15× per update).",
+        "Whether the push model also pushes the occluder through its right side face (the seam's side): the paddle's front edge lies along world `x` and the line is tilted, so with the tip at the line its left corner is ≈ 1.7 mm behind it, and moving left along the line it catches a flush occluder's corner; the occluder then translates along its face to the paddle's left edge (no turn). Default `true` (measured with the other defaults: hard seeds 0–431 296 / 432 against 286 / 432 without, 25 trials won and 15 lost, no block of 144 seeds worse; easy seeds 0–143 unchanged; filtering ≈ 1.15× per update).",
     ),
     (
         "scenario.filter.skip_below",
