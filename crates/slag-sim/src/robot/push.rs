@@ -113,11 +113,13 @@ impl PushModel {
 
     /// The side push of [`PushModel::push`] (see the module
     /// documentation), for an occluder with corner `corner` and direction
-    /// `along`: the distance it moves along `−f₁`.
+    /// `along`, `before` the edge's [`PushModel::side_penetration`] at
+    /// `tip_before`: the distance it moves along `−f₁`.
     fn side_push(
         &self,
         corner: &Point2<f64>,
         along: &Vector2<f64>,
+        before: Option<f64>,
         tip_before: &Point2<f64>,
         tip_after: &Point2<f64>,
     ) -> Option<f64> {
@@ -134,10 +136,7 @@ impl PushModel {
             return None;
         }
         // Not when the paddle was already past the whole box.
-        if self
-            .side_penetration(corner, along, tip_before)
-            .is_some_and(|d| d >= self.nominal_width_m)
-        {
+        if before.is_some_and(|d| d >= self.nominal_width_m) {
             return None;
         }
         Some(depth)
@@ -234,33 +233,33 @@ impl PushModel {
         let normal = Vector2::new(-along.y, along.x);
         // Translate the corner by −δ f₁: in the target frame (e₁, e₂),
         // −δ (cos dθ, sin dθ).
-        let side = || {
-            self.side_push(&corner, &along, tip_before, tip_after)
-                .map(|d| [s, dx - d * dtheta.cos(), dy - d * dtheta.sin(), dtheta])
+        let before = if self.side_pushes {
+            self.side_penetration(&corner, &along, tip_before)
+        } else {
+            None
         };
+        let side = self
+            .side_push(&corner, &along, before, tip_before, tip_after)
+            .map(|d| [s, dx - d * dtheta.cos(), dy - d * dtheta.sin(), dtheta]);
         // An edge that was beside the side face and right of it (within
         // rounding of a previous side push) enters through that face, however
         // little the step also moved into the front one.
-        if self
-            .side_penetration(&corner, &along, tip_before)
-            .is_some_and(|d| d <= SAME_FACE_M)
-            && let Some(pushed) = side()
-        {
-            return Some(pushed);
+        if side.is_some() && before.is_some_and(|d| d <= SAME_FACE_M) {
+            return side;
         }
         let depth_after = self.penetration(&corner, &normal, tip_after);
         let advance = (tip_after - tip_before).dot(&normal);
         // (NaN never pushes.)
         if depth_after.is_nan() || depth_after <= 0.0 || advance.is_nan() || advance <= 0.0 {
-            return side();
+            return side;
         }
         if self.penetration(&corner, &normal, tip_before) >= self.nominal_depth_m {
-            return side();
+            return side;
         }
         let a = (tip_after - corner).dot(&along);
         let h = self.paddle_half_width_m;
         if a < -self.nominal_width_m - h || a > h {
-            return side();
+            return side;
         }
         // Translate the corner by δ f₂; in the target frame (e₁, e₂) that is
         // δ (f₂·e₁, f₂·e₂) = δ (−sin dθ, cos dθ).
