@@ -45,7 +45,7 @@ use super::beam::{
 use super::faces::{FaceFrame, FaceRay};
 use super::far_side::FarSide;
 use super::generic::Rays;
-use super::offset::{OffsetMemory, OffsetPrior, OffsetSums};
+use super::offset::{Observed, OffsetMemory, OffsetPrior, OffsetSums};
 use super::scene::BoxFaces;
 
 /// Two values of `s + dx` closer than this (m) are one occluder position.
@@ -1168,6 +1168,8 @@ pub(crate) fn log_likelihoods(
             }
             let offset = prior.map(|_| (&occ_faces[0], rays));
             let flush = prior.and_then(|p| p.flush_offset(dy, dtheta));
+            // The last memory update of this `(dθ, dy)` (same `flush`).
+            let mut last: Option<Observed> = None;
             for (m, pairs) in layout.pairs.iter().enumerate() {
                 let o_ll = occ.log_likelihood(m);
                 let sums = occ.sums[m];
@@ -1186,11 +1188,12 @@ pub(crate) fn log_likelihoods(
                     let paired = occ.both(&target, i, m, offset, &mut delta);
                     let corrected = delta != OffsetSums::default();
                     let factor = match (prior, memory.as_deref_mut()) {
-                        (Some(p), Some(mem)) => mem.observe(
+                        (Some(p), Some(mem)) => mem.observe_reusing(
                             p,
                             slot,
                             &if corrected { sums.plus(&delta) } else { sums },
                             flush,
+                            &mut last,
                         ),
                         (Some(p), None) if corrected => p.ln_factor_in(&sums.plus(&delta), flush),
                         _ => o_factor,

@@ -362,11 +362,19 @@ impl BoxTracking {
     /// Whether `states` are exactly the grid's cell centres, in order (bit
     /// for bit).
     fn is_grid(&self, states: &[f64]) -> bool {
+        // Compared a block at a time without stopping early inside one
+        // (the compiler vectorises it; every call with the grid compares
+        // all of it).
+        const BLOCK: usize = 64;
         states.len() == self.centres.len()
             && states
-                .iter()
-                .zip(&self.centres)
-                .all(|(a, b)| a.to_bits() == b.to_bits())
+                .chunks(BLOCK)
+                .zip(self.centres.chunks(BLOCK))
+                .all(|(a, b)| {
+                    a.iter()
+                        .zip(b)
+                        .fold(true, |same, (x, y)| same & (x.to_bits() == y.to_bits()))
+                })
     }
 
     fn rays<'a>(&'a self, tip: &Point2<f64>, readings: &'a [RayReading]) -> Rays<'a> {

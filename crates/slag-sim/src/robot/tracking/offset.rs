@@ -93,6 +93,13 @@ impl OffsetSums {
         self.b_t += s * e * g_t;
     }
 
+    /// Whether `self` and `other` are equal bit for bit.
+    #[inline]
+    pub fn same_bits(&self, other: &OffsetSums) -> bool {
+        let bits = |s: &OffsetSums| [s.a_yy, s.a_yt, s.a_tt, s.b_y, s.b_t].map(f64::to_bits);
+        bits(self) == bits(other)
+    }
+
     /// `self + other`.
     #[inline]
     pub fn plus(&self, other: &OffsetSums) -> OffsetSums {
@@ -142,14 +149,34 @@ impl OffsetMemory {
     /// Records a scan's sums `scan` for `slot` (in range after
     /// [`OffsetMemory::ensure`]) and returns its predictive factor `ln
     /// F(S + s) − ln F(S)`. `flush` is the cell's offset to the flush pose, if it holds it (see
-    /// [`OffsetPrior::flush_offset`]).
-    #[inline]
+    /// [`OffsetPrior::flush_offset`]). (The fast path calls
+    /// [`OffsetMemory::observe_reusing`].)
+    #[cfg(test)]
     pub fn observe(
         &mut self,
         prior: &OffsetPrior,
         slot: usize,
         scan: &OffsetSums,
         flush: Option<[f64; 2]>,
+    ) -> f64 {
+        self.observe_reusing(prior, slot, scan, flush, &mut None)
+    }
+
+    /// [`OffsetMemory::observe`], reusing `last`'s answer when this slot
+    /// holds the same sums and `ln F` as `last`'s did before and `scan` is
+    /// the same (bit for bit, so the result is exactly `observe`'s). The
+    /// cells of one occluder configuration that no paired ray corrects
+    /// share their sums, so most cells are answered so. `last` must have
+    /// been recorded with the same `prior` and `flush` (the caller clears
+    /// it when they change); it is updated to this call's.
+    #[inline]
+    pub fn observe_reusing(
+        &mut self,
+        prior: &OffsetPrior,
+        slot: usize,
+        scan: &OffsetSums,
+        flush: Option<[f64; 2]>,
+        last: &mut Option<Observed>,
     ) -> f64 {
         if *scan == OffsetSums::default() {
             // Nothing on the occluder's front face: F(S + 0)/F(S) = 1.
@@ -158,12 +185,38 @@ impl OffsetMemory {
         let (Some(sums), Some(ln_f)) = (self.sums.get_mut(slot), self.ln_f.get_mut(slot)) else {
             return prior.ln_factor_in(scan, flush);
         };
+        let before = (*sums, *ln_f);
+        if let Some(seen) = last.as_ref().filter(|seen| {
+            seen.ln_f_before.to_bits() == before.1.to_bits()
+                && seen.before.same_bits(&before.0)
+                && seen.scan.same_bits(scan)
+        }) {
+            *sums = seen.after;
+            *ln_f = seen.ln_f_after;
+            return seen.ln_f_after - before.1;
+        }
         *sums = sums.plus(scan);
         let next = prior.ln_factor_in(sums, flush);
-        let increment = next - *ln_f;
         *ln_f = next;
-        increment
+        *last = Some(Observed {
+            before: before.0,
+            ln_f_before: before.1,
+            scan: *scan,
+            after: *sums,
+            ln_f_after: next,
+        });
+        next - before.1
     }
+}
+
+/// One [`OffsetMemory::observe_reusing`] call's inputs and result.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Observed {
+    before: OffsetSums,
+    ln_f_before: f64,
+    scan: OffsetSums,
+    after: OffsetSums,
+    ln_f_after: f64,
 }
 
 /// An [`OffsetMemory`] behind a lock, for a model used through `&self`,
@@ -546,6 +599,36 @@ mod tests {
             on.ln_factor_in(&sums, Some(d)) - on.ln_factor_in(&OffsetSums::default(), Some(d));
         assert!((total - want).abs() < 1e-9, "{total} vs {want}");
         assert!(on.ln_factor_in(&OffsetSums::default(), Some(d)).abs() < 1e-15);
+    }
+
+    #[test]
+    fn reusing_the_last_update_gives_each_slots_own_answer_bit_for_bit() {
+        let prior = OffsetPrior::new(0.024, 0.036, 0.3);
+        let flush = Some([0.004, -0.01]);
+        let scan = typical_sums();
+        let other = OffsetSums {
+            b_y: scan.b_y + 1.0,
+            ..scan
+        };
+        // Slots 0-2 start alike; slot 3 has seen another scan before.
+        let mut reused = OffsetMemory::default();
+        reused.ensure(4);
+        let mut fresh = reused.clone();
+        for memory in [&mut reused, &mut fresh] {
+            memory.observe(&prior, 3, &other, flush);
+        }
+        // Slot 1 sees another scan this time, slot 2 the first one again.
+        let order = [(0, scan), (1, other), (2, scan), (3, scan), (0, scan)];
+        let mut last = None;
+        for (slot, s) in order {
+            let a = reused.observe_reusing(&prior, slot, &s, flush, &mut last);
+            let b = fresh.observe(&prior, slot, &s, flush);
+            assert_eq!(a.to_bits(), b.to_bits(), "slot {slot}");
+        }
+        assert_eq!(reused, fresh);
+        // The last call's record is of slot 0's second scan.
+        let seen = last.unwrap();
+        assert!(seen.before.same_bits(&scan) && seen.scan.same_bits(&scan));
     }
 
     #[test]
