@@ -63,7 +63,10 @@ impl BeliefGeometry {
 
     /// The occluder's front-right corner for `w = (s, dx, dy, dθ)`.
     pub fn occluder_corner(&self, w: &[f64]) -> Point2<f64> {
-        self.line.point_at(w[0]) + w[1] * self.line.along() + w[2] * self.line.normal()
+        // `e₂` from `e₁`: one sine and cosine, not three.
+        let e1 = self.line.along();
+        let e2 = Vector2::new(-e1.y, e1.x);
+        self.line.origin + w[0] * e1 + w[1] * e1 + w[2] * e2
     }
 
     /// The occluder's orientation for `w = (s, dx, dy, dθ)`.

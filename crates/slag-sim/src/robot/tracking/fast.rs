@@ -691,12 +691,12 @@ struct Occluders {
     stamp: Vec<u32>,
     current: u32,
     product: Vec<f64>,
+    /// The current ray's ratio per position.
+    rho: Vec<f64>,
     log: Vec<f64>,
     foot: Vec<Span>,
-    /// Per position, the rays some paired target bin reaches (only there
-    /// are the components kept).
-    need: Vec<Span>,
-    /// Per ray, the positions whose `need` contains it (a hull).
+    /// Per ray, the positions some of whose paired target bins reach it
+    /// (a hull): only there are the components kept.
     need_m: Vec<Span>,
     /// Whether a product over the scan's rays can leave `[1/LIMIT, LIMIT]`
     /// (else the running products are never checked).
@@ -720,9 +720,9 @@ impl Occluders {
             stamp: vec![0; nu * n_rays],
             current: 0,
             product: vec![1.0; nu],
+            rho: vec![1.0; nu],
             log: vec![0.0; nu],
             foot: vec![Span::EMPTY; nu],
-            need: vec![Span::EMPTY; nu],
             need_m: vec![Span::EMPTY; n_rays],
             fold,
             sums: vec![OffsetSums::default(); nu],
@@ -839,80 +839,78 @@ impl Occluders {
         }
         let nu = self.product.len();
         let current = self.current;
-        let [front, side] = &self.column;
         let (start, len) = (all.lo, all.hi + 1 - all.lo);
+        let [front, side] = &mut self.column;
         let (fq, fmu, fb) = (
-            &front.q[start..][..len],
+            &mut front.q[start..][..len],
             &front.mu[start..][..len],
             &front.beta[start..][..len],
         );
         let (sq, smu, sb) = (
-            &side.q[start..][..len],
+            &mut side.q[start..][..len],
             &side.mu[start..][..len],
             &side.beta[start..][..len],
         );
-        let foot = &mut self.foot[start..][..len];
+        let rho = &mut self.rho[start..][..len];
         let product = &mut self.product[start..][..len];
-        let need = &self.need[start..][..len];
-        let base = r * nu + start;
-        let stamp = &mut self.stamp[base..][..len];
-        let [s_qf, s_muf, s_bf, s_qs, s_mus, s_bs, s_rho] = &mut self.store;
-        let (s_qf, s_muf, s_bf) = (
-            &mut s_qf[base..][..len],
-            &mut s_muf[base..][..len],
-            &mut s_bf[base..][..len],
-        );
-        let (s_qs, s_mus, s_bs) = (
-            &mut s_qs[base..][..len],
-            &mut s_mus[base..][..len],
-            &mut s_bs[base..][..len],
-        );
-        let s_rho = &mut s_rho[base..][..len];
-        // The front face's share of the offset sums (range readings only).
-        let track = offset && !reading.no_return;
-        let front_ray = &faces[0].rays[r];
-        let (g_y, dt, inv) = (front_ray.dmu_dy, front_ray.dt, front_ray.inv);
-        let j_front = &self.j[0][start..][..len];
-        let sums = &mut self.sums[start..][..len];
-        let inv_var = self.inv_var;
+        // `exclusive` (rarely renormalising: only where both faces have
+        // coverage) and `box_ratio`, the shares written over the coverages
+        // (a loop without branches, for the compiler to vectorise).
         for x in 0..len {
-            // `exclusive` (rarely needed: only where both faces have
-            // coverage) and `box_ratio`, inline.
             let total = fq[x] + sq[x];
             let (qf, qs) = if total > 1.0 {
                 (fq[x] / total, sq[x] / total)
             } else {
                 (fq[x], sq[x])
             };
-            let rho = 1.0 + qf * fb[x] + qs * sb[x];
-            // Kept only where a paired target bin may need it (`both`).
-            if need[x].lo <= r && r <= need[x].hi {
-                s_qf[x] = qf;
-                s_muf[x] = fmu[x];
-                s_bf[x] = fb[x];
-                s_qs[x] = qs;
-                s_mus[x] = smu[x];
-                s_bs[x] = sb[x];
-                s_rho[x] = rho;
-                stamp[x] = current;
+            fq[x] = qf;
+            sq[x] = qs;
+            rho[x] = 1.0 + qf * fb[x] + qs * sb[x];
+            product[x] *= rho[x];
+        }
+        // Rays come in ascending order.
+        for ((f, qf), qs) in self.foot[start..][..len].iter_mut().zip(&*fq).zip(&*sq) {
+            if *qf > 0.0 || *qs > 0.0 {
+                if f.lo == usize::MAX {
+                    f.lo = r;
+                }
+                f.hi = r;
             }
-            product[x] *= rho;
-            if track && qf > 0.0 {
-                let term = qf * fb[x];
-                if term > 0.0 {
+        }
+        // Kept where a paired target bin may need them (`both`): every
+        // position some paired bin's rays include this one lies in
+        // `need_m[r]` (the others' are never read).
+        let keep = all.intersect(&self.need_m[r]);
+        if !keep.is_empty() {
+            let (from, n) = (keep.lo - start, keep.hi + 1 - keep.lo);
+            let base = r * nu + keep.lo;
+            let [s_qf, s_muf, s_bf, s_qs, s_mus, s_bs, s_rho] = &mut self.store;
+            for (to, column) in [
+                (s_qf, &*fq),
+                (s_muf, fmu),
+                (s_bf, fb),
+                (s_qs, &*sq),
+                (s_mus, smu),
+                (s_bs, sb),
+                (s_rho, &*rho),
+            ] {
+                to[base..][..n].copy_from_slice(&column[from..][..n]);
+            }
+            self.stamp[base..][..n].fill(current);
+        }
+        // The front face's share of the offset sums (range readings only).
+        if offset && !reading.no_return {
+            let front_ray = &faces[0].rays[r];
+            let (g_y, dt, inv) = (front_ray.dmu_dy, front_ray.dt, front_ray.inv);
+            let j_front = &self.j[0][start..][..len];
+            let sums = &mut self.sums[start..][..len];
+            for x in 0..len {
+                let term = fq[x] * fb[x];
+                if fq[x] > 0.0 && term > 0.0 {
                     let g_t = -(fmu[x] * dt - j_front[x]) * inv;
-                    sums[x].add(term / rho, reading.z - fmu[x], g_y, g_t, inv_var);
+                    sums[x].add(term / rho[x], reading.z - fmu[x], g_y, g_t, self.inv_var);
                 }
             }
-            // Rays come in ascending order.
-            let reached = total > 0.0;
-            let f = &mut foot[x];
-            f.lo = if reached && f.lo == usize::MAX {
-                r
-            } else {
-                f.lo
-            };
-            f.hi = if reached { r } else { f.hi };
         }
         if self.fold {
             for (p, l) in product.iter_mut().zip(&mut self.log[start..][..len]) {
@@ -1085,12 +1083,14 @@ pub(crate) fn log_likelihoods(
     let fold = pos.max(neg).partial_cmp(&600.0) != Some(std::cmp::Ordering::Less);
     let prior: Option<&OffsetPrior> = faces.offset();
     let mut occ = Occluders::new(layout.u.len(), n, fold, 1.0 / hit_var);
-    for (need, pairs) in occ.need.iter_mut().zip(&layout.pairs) {
+    // Per position, the rays some paired target bin reaches.
+    let mut need = vec![Span::EMPTY; layout.u.len()];
+    for (need, pairs) in need.iter_mut().zip(&layout.pairs) {
         for &(i, _) in pairs {
             *need = need.hull(&target.reach[i]);
         }
     }
-    for (m, need) in occ.need.iter().enumerate() {
+    for (m, need) in need.iter().enumerate() {
         if !need.is_empty() {
             for r in need.lo..=need.hi.min(n.saturating_sub(1)) {
                 occ.need_m[r].add(m);

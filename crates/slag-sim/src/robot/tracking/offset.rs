@@ -96,8 +96,12 @@ impl OffsetSums {
     /// Whether `self` and `other` are equal bit for bit.
     #[inline]
     pub fn same_bits(&self, other: &OffsetSums) -> bool {
-        let bits = |s: &OffsetSums| [s.a_yy, s.a_yt, s.a_tt, s.b_y, s.b_t].map(f64::to_bits);
-        bits(self) == bits(other)
+        let same = |a: f64, b: f64| a.to_bits() == b.to_bits();
+        same(self.a_yy, other.a_yy)
+            & same(self.a_yt, other.a_yt)
+            & same(self.a_tt, other.a_tt)
+            & same(self.b_y, other.b_y)
+            & same(self.b_t, other.b_t)
     }
 
     /// `self + other`.
@@ -115,34 +119,64 @@ impl OffsetSums {
 
 /// Each grid cell's offset sums over the scans seen since it was cleared,
 /// and `ln F` of them, indexed by the cell's slot (the fast path's visiting
-/// order, `GridLayout::slot`).
-#[derive(Debug, Clone, Default, PartialEq)]
+/// order, `GridLayout::slot`). Clearing is a new epoch: an entry written in
+/// an older one reads as cleared, so a push does not rewrite every cell.
+#[derive(Debug, Clone, Default)]
 pub(crate) struct OffsetMemory {
-    sums: Vec<OffsetSums>,
-    ln_f: Vec<f64>,
+    entries: Vec<Entry>,
+    epoch: u32,
+}
+
+/// One slot of [`OffsetMemory`].
+#[derive(Debug, Clone, Copy, Default)]
+struct Entry {
+    sums: OffsetSums,
+    ln_f: f64,
+    /// The memory's epoch when this was written.
+    epoch: u32,
 }
 
 impl OffsetMemory {
     /// Forgets every scan.
     pub fn clear(&mut self) {
-        self.sums.fill(OffsetSums::default());
-        self.ln_f.fill(0.0);
+        self.epoch = self.epoch.wrapping_add(1);
+        if self.epoch == 0 {
+            // Wrapped: no entry may look current.
+            self.entries.fill(Entry::default());
+            self.epoch = 1;
+        }
     }
 
     /// Makes room for `cells` cells (forgetting everything if the count
     /// changed).
     pub fn ensure(&mut self, cells: usize) {
-        if self.sums.len() != cells {
-            self.sums = vec![OffsetSums::default(); cells];
-            self.ln_f = vec![0.0; cells];
+        if self.entries.len() != cells {
+            self.entries = vec![
+                Entry {
+                    epoch: self.epoch,
+                    ..Entry::default()
+                };
+                cells
+            ];
+        }
+    }
+
+    /// Slot `slot`'s sums and `ln F` (zero if cleared or out of range).
+    fn get(&self, slot: usize) -> (OffsetSums, f64) {
+        match self.entries.get(slot) {
+            Some(e) if e.epoch == self.epoch => (e.sums, e.ln_f),
+            _ => (OffsetSums::default(), 0.0),
         }
     }
 
     /// Forgets the scans recorded for slot `slot` (nothing if out of range).
     pub fn forget_slot(&mut self, slot: usize) {
-        if let (Some(sums), Some(ln_f)) = (self.sums.get_mut(slot), self.ln_f.get_mut(slot)) {
-            *sums = OffsetSums::default();
-            *ln_f = 0.0;
+        let epoch = self.epoch;
+        if let Some(e) = self.entries.get_mut(slot) {
+            *e = Entry {
+                epoch,
+                ..Entry::default()
+            };
         }
     }
 
@@ -182,30 +216,46 @@ impl OffsetMemory {
             // Nothing on the occluder's front face: F(S + 0)/F(S) = 1.
             return 0.0;
         }
-        let (Some(sums), Some(ln_f)) = (self.sums.get_mut(slot), self.ln_f.get_mut(slot)) else {
+        if slot >= self.entries.len() {
             return prior.ln_factor_in(scan, flush);
-        };
-        let before = (*sums, *ln_f);
-        if let Some(seen) = last.as_ref().filter(|seen| {
-            seen.ln_f_before.to_bits() == before.1.to_bits()
-                && seen.before.same_bits(&before.0)
+        }
+        let (sums, ln_f) = self.get(slot);
+        let (after, next) = match last.as_ref().filter(|seen| {
+            seen.ln_f_before.to_bits() == ln_f.to_bits()
+                && seen.before.same_bits(&sums)
                 && seen.scan.same_bits(scan)
         }) {
-            *sums = seen.after;
-            *ln_f = seen.ln_f_after;
-            return seen.ln_f_after - before.1;
+            Some(seen) => (seen.after, seen.ln_f_after),
+            None => {
+                let after = sums.plus(scan);
+                let next = prior.ln_factor_in(&after, flush);
+                *last = Some(Observed {
+                    before: sums,
+                    ln_f_before: ln_f,
+                    scan: *scan,
+                    after,
+                    ln_f_after: next,
+                });
+                (after, next)
+            }
+        };
+        let epoch = self.epoch;
+        if let Some(e) = self.entries.get_mut(slot) {
+            *e = Entry {
+                sums: after,
+                ln_f: next,
+                epoch,
+            };
         }
-        *sums = sums.plus(scan);
-        let next = prior.ln_factor_in(sums, flush);
-        *ln_f = next;
-        *last = Some(Observed {
-            before: before.0,
-            ln_f_before: before.1,
-            scan: *scan,
-            after: *sums,
-            ln_f_after: next,
-        });
-        next - before.1
+        next - ln_f
+    }
+}
+
+impl PartialEq for OffsetMemory {
+    /// Equal when every slot reads the same (whatever the epochs).
+    fn eq(&self, other: &Self) -> bool {
+        self.entries.len() == other.entries.len()
+            && (0..self.entries.len()).all(|slot| self.get(slot) == other.get(slot))
     }
 }
 
@@ -629,6 +679,33 @@ mod tests {
         // The last call's record is of slot 0's second scan.
         let seen = last.unwrap();
         assert!(seen.before.same_bits(&scan) && seen.scan.same_bits(&scan));
+    }
+
+    #[test]
+    fn a_cleared_memory_reads_as_new_also_when_its_epoch_wraps() {
+        let prior = OffsetPrior::new(0.024, 0.036, 0.0);
+        let scan = typical_sums();
+        let mut fresh = OffsetMemory::default();
+        fresh.ensure(2);
+        let first = fresh.observe(&prior, 0, &scan, None);
+        for epoch in [0, u32::MAX - 1, u32::MAX] {
+            let mut memory = OffsetMemory {
+                epoch,
+                ..OffsetMemory::default()
+            };
+            memory.ensure(2);
+            memory.observe(&prior, 0, &scan, None);
+            memory.observe(&prior, 1, &scan, None);
+            memory.clear();
+            assert_ne!(
+                memory,
+                fresh.clone(),
+                "epoch {epoch}: cleared, fresh has slot 0"
+            );
+            let again = memory.observe(&prior, 0, &scan, None);
+            assert_eq!(again.to_bits(), first.to_bits(), "epoch {epoch}");
+            assert_eq!(memory, fresh, "epoch {epoch}: slot 1 reads as cleared");
+        }
     }
 
     #[test]
