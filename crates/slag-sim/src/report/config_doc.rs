@@ -372,7 +372,7 @@ const DOCS: &[(&str, &str)] = &[
     ),
     (
         "planner.controller.max_updates",
-        "Stop after this many filter updates (≥ 1). Box planner default: 400 (choice).",
+        "Stop after this many filter updates (≥ 1). Box planner default: 600 (choice, measured: of the 38 hard trials of seeds 0–431 that reached 400 updates, the default until 2026-12-21, 17 succeed by 600, after 416–576 updates, and one more by 1000; see docs/measurements.md).",
     ),
     (
         "planner.controller.max_plans",

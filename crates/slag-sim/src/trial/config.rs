@@ -99,7 +99,10 @@ impl Default for BoxPlannerConfig {
                 goal_test: GoalTest::BetweenPlans,
                 divergence: DivergenceTest::HypothesisRatio { threshold: 0.8 },
                 min_information: 0.05,
-                max_updates: 400,
+                // Measured (2026-12-21): of the 38 hard trials of seeds
+                // 0–431 that reached 400 updates, 17 succeed by 600 (after
+                // 416–576 updates) and one more by 1000.
+                max_updates: 600,
                 max_plans: 40,
                 // Measured on the 12 + 12 experiment: `shrinking` with
                 // `min_actions = 5` gives easy 12/12 at a median of 96
