@@ -107,6 +107,13 @@ fn validation_errors_name_the_field() {
             c.geometry.nominal_target_corner_m.y = f64::NAN
         }),
         ("physics.substeps", |c| c.physics.substeps = 0),
+        // Counts that only cost time are bounded too: a typo is an error,
+        // not a trial that never ends.
+        ("physics.substeps", |c| c.physics.substeps = 1 << 40),
+        ("filter.ransac.iterations", |c| {
+            c.filter.ransac.iterations = 3_000_000_000
+        }),
+        ("easy.max_attempts", |c| c.easy.max_attempts = usize::MAX),
         ("physics.box_mass_kg.min", |c| {
             c.physics.box_mass_kg = Interval::new(-1.0, 1.0)
         }),

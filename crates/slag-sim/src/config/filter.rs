@@ -351,7 +351,8 @@ impl ProcessNoiseConfig {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct RansacConfig {
-    /// Line hypotheses drawn per extracted line. Default `300` (choice).
+    /// Line hypotheses drawn per extracted line, in `[1,
+    /// MAX_RANSAC_ITERATIONS]` (a million). Default `300` (choice).
     pub iterations: usize,
     /// Largest distance of an inlier from the line (m). Default `0.025`,
     /// 2.5 × the laser's default σ (choice).
@@ -382,6 +383,10 @@ pub struct RansacConfig {
 
 /// The most scans the start-pose fit may average.
 pub const MAX_INITIAL_SCANS: usize = 10_000;
+
+/// The most RANSAC hypotheses per line: a count that only costs time,
+/// bounded so that a typo is an error rather than a fit that never ends.
+pub const MAX_RANSAC_ITERATIONS: usize = 1_000_000;
 
 impl Default for RansacConfig {
     fn default() -> Self {
@@ -568,7 +573,11 @@ impl FilterConfig {
         check_non_negative("filter.process_noise.dtheta_rad", noise.dtheta_rad)?;
 
         let ransac = &self.ransac;
-        check_count("filter.ransac.iterations", ransac.iterations)?;
+        check_count_at_most(
+            "filter.ransac.iterations",
+            ransac.iterations,
+            MAX_RANSAC_ITERATIONS,
+        )?;
         check_positive(
             "filter.ransac.inlier_threshold_m",
             ransac.inlier_threshold_m,

@@ -28,14 +28,18 @@ mod placement;
 pub use clearance::ANGLE_STEP_RAD as CLEARANCE_ANGLE_STEP_RAD;
 pub use control::ControlConfig;
 pub use filter::{
-    BeamConfig, FilterConfig, FilterGridConfig, GridAxis, MAX_INITIAL_SCANS, OccluderOffset,
-    OffsetMemoryReset, ProcessNoiseConfig, RansacConfig,
+    BeamConfig, FilterConfig, FilterGridConfig, GridAxis, MAX_INITIAL_SCANS, MAX_RANSAC_ITERATIONS,
+    OccluderOffset, OffsetMemoryReset, ProcessNoiseConfig, RansacConfig,
 };
 pub use geometry::GeometryConfig;
 pub use interval::Interval;
 pub use laser::{LaserConfig, MAX_RAYS};
-pub use physics::{MAX_CENTRE_OF_FRICTION_FRAC, MAX_QUADRATURE_POINTS, PhysicsConfig};
-pub use placement::{EasyConfig, HardConfig, OccluderPlacement, TargetPlacement};
+pub use physics::{
+    MAX_CENTRE_OF_FRICTION_FRAC, MAX_QUADRATURE_POINTS, MAX_SUBSTEPS, PhysicsConfig,
+};
+pub use placement::{
+    EasyConfig, HardConfig, MAX_PLACEMENT_ATTEMPTS, OccluderPlacement, TargetPlacement,
+};
 
 pub(crate) use clearance::start_keep_out;
 

@@ -3,7 +3,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::interval::{Interval, check_count, check_count_at_most, check_non_negative};
+use super::interval::{Interval, check_count_at_most, check_non_negative};
 use crate::SimError;
 
 /// Largest [`PhysicsConfig::centre_of_friction_max_frac`]: a linear
@@ -18,9 +18,9 @@ pub const MAX_CENTRE_OF_FRICTION_FRAC: f64 = 1.0 / 12.0;
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct PhysicsConfig {
-    /// Physics steps per control step; the physics step is
-    /// `control.dt_s / substeps`. Default `10` (choice: 10 ms steps, 0.5 mm
-    /// of paddle travel at full speed).
+    /// Physics steps per control step, in `[1, MAX_SUBSTEPS]` (10 000);
+    /// the physics step is `control.dt_s / substeps`. Default `10` (choice:
+    /// 10 ms steps, 0.5 mm of paddle travel at full speed).
     pub substeps: usize,
     /// Quadrature points per side of a box's footprint for the table
     /// friction integral (`n × n` points), in `[1, MAX_QUADRATURE_POINTS]`
@@ -62,10 +62,15 @@ impl Default for PhysicsConfig {
 /// all).
 pub const MAX_QUADRATURE_POINTS: usize = 1_000;
 
+/// The most physics steps per control step (10 µs steps at the default
+/// `control.dt_s`): a count that only costs time, bounded so that a typo
+/// is an error rather than a trial that never ends.
+pub const MAX_SUBSTEPS: usize = 10_000;
+
 impl PhysicsConfig {
     /// Checks every field.
     pub fn validate(&self) -> Result<(), SimError> {
-        check_count("physics.substeps", self.substeps)?;
+        check_count_at_most("physics.substeps", self.substeps, MAX_SUBSTEPS)?;
         check_count_at_most(
             "physics.friction_quadrature_points",
             self.friction_quadrature_points,

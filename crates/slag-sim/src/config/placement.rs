@@ -4,7 +4,7 @@ use std::f64::consts::PI;
 
 use serde::{Deserialize, Serialize};
 
-use super::interval::{Interval, check_count};
+use super::interval::{Interval, check_count_at_most};
 use crate::SimError;
 
 /// Placement region of the target, relative to
@@ -82,8 +82,9 @@ pub struct EasyConfig {
     /// The occluder's placement region relative to the target (paper).
     pub occluder: OccluderPlacement,
     /// How many joint placements rejection sampling draws before it gives
-    /// up on finding one without overlap. Default `1000` (choice; with the
-    /// default regions 2.6 % of draws overlap).
+    /// up on finding one without overlap, in `[1, MAX_PLACEMENT_ATTEMPTS]`
+    /// (a million). Default `1000` (choice; with the default regions 2.6 %
+    /// of draws overlap).
     pub max_attempts: usize,
 }
 
@@ -104,9 +105,18 @@ impl EasyConfig {
         self.occluder.offset_x_m.check("easy.occluder.offset_x_m")?;
         self.occluder.offset_y_m.check("easy.occluder.offset_y_m")?;
         check_angle_range("easy.occluder.angle_rad", &self.occluder.angle_rad)?;
-        check_count("easy.max_attempts", self.max_attempts)
+        check_count_at_most(
+            "easy.max_attempts",
+            self.max_attempts,
+            MAX_PLACEMENT_ATTEMPTS,
+        )
     }
 }
+
+/// The most joint placements the easy contingency's rejection sampling may
+/// draw: a count that only costs time, bounded so that a typo is an error
+/// rather than a draw that never ends.
+pub const MAX_PLACEMENT_ATTEMPTS: usize = 1_000_000;
 
 /// The hard contingency (`[hard]` in TOML): the occluder is pressed against
 /// the target's left side with their front faces aligned (zero relative

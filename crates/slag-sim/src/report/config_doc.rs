@@ -98,7 +98,7 @@ const DOCS: &[(&str, &str)] = &[
     ),
     (
         "scenario.physics.substeps",
-        "Physics steps per control step; the physics step is `control.dt_s / substeps`. Default `10` (choice: 10 ms steps, 0.5 mm of paddle travel at full speed).",
+        "Physics steps per control step, at most 10 000; the physics step is `control.dt_s / substeps`. Default `10` (choice: 10 ms steps, 0.5 mm of paddle travel at full speed).",
     ),
     (
         "scenario.physics.friction_quadrature_points",
@@ -130,7 +130,7 @@ const DOCS: &[(&str, &str)] = &[
     ),
     (
         "scenario.easy.max_attempts",
-        "How many joint placements rejection sampling draws before it gives up on finding one without overlap. Default `1000` (choice; with the default regions 2.6 % of draws overlap).",
+        "How many joint placements rejection sampling draws before it gives up on finding one without overlap, at most a million. Default `1000` (choice; with the default regions 2.6 % of draws overlap).",
     ),
     (
         "scenario.easy.target.offset_x_m",
@@ -282,7 +282,7 @@ const DOCS: &[(&str, &str)] = &[
     ),
     (
         "scenario.filter.ransac.iterations",
-        "Line hypotheses drawn per extracted line. Default `300` (choice).",
+        "Line hypotheses drawn per extracted line, at most a million. Default `300` (choice).",
     ),
     (
         "scenario.filter.ransac.inlier_threshold_m",
