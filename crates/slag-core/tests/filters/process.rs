@@ -261,3 +261,42 @@ fn a_move_of_a_cell_without_mass_still_runs_the_process_update() {
         with_negligible_bins().log_probabilities()
     );
 }
+
+/// Moves cells at or above `from` to NaN.
+struct NanFrom {
+    from: f64,
+}
+
+impl TrackingModel for NanFrom {
+    fn layout(&self) -> StateLayout {
+        StateLayout::new(0, 1)
+    }
+    fn expected_observation(&self, _: &[f64], x: &[f64]) -> slag_core::Result<DVector<f64>> {
+        Ok(DVector::from_column_slice(x))
+    }
+    fn log_likelihood(&self, _: &[f64], _: &[f64], _: &[f64]) -> slag_core::Result<f64> {
+        Ok(0.0)
+    }
+    fn propagate(&self, _: &Transition<'_>, x: &[f64], out: &mut [f64]) -> slag_core::Result<bool> {
+        if x[0] >= self.from {
+            out[0] = f64::NAN;
+            return Ok(true);
+        }
+        Ok(false)
+    }
+}
+
+#[test]
+fn a_non_finite_propagated_state_is_an_error_and_leaves_the_belief() {
+    // Only the last cell with mass moves, to NaN: named, nothing changed.
+    let mut belief = with_negligible_bins();
+    let filter = HistogramFilter::new(NanFrom { from: 0.9 }, belief.grid().clone()).unwrap();
+    match filter.predict(&mut belief, &moved_by(&[0.0])) {
+        Err(Error::NonFinite { what }) => assert!(what.contains("propagate"), "{what}"),
+        other => panic!("expected a non-finite error, got {other:?}"),
+    }
+    assert_eq!(
+        belief.log_probabilities(),
+        with_negligible_bins().log_probabilities()
+    );
+}

@@ -209,9 +209,11 @@ impl<M: TrackingModel> HistogramFilter<M> {
         }
         let n = self.grid.cell_count();
         let d = self.grid.dim();
-        s.moved.clear();
-        s.moved.extend_from_slice(&self.centres);
+        // Only the entries of cells above the cutoff are written and read
+        // (the splats skip the others), so the buffer is not refilled.
+        s.moved.resize(n * d, 0.0);
         let mut any_moved = false;
+        let mut finite = true;
         s.carried.clear();
         s.carried.resize(n, 0.0);
         // Cells at or below the cutoff are not splatted, so where they
@@ -226,9 +228,14 @@ impl<M: TrackingModel> HistogramFilter<M> {
             .zip(s.moved.chunks_exact_mut(d))
             .zip(s.carried.iter_mut().zip(&belief.p))
         {
-            if p > cutoff && self.model.propagate(transition, centre, out)? {
-                any_moved = true;
-                *carried = p;
+            if p > cutoff {
+                // A cell that does not move stays at its centre.
+                out.copy_from_slice(centre);
+                if self.model.propagate(transition, centre, out)? {
+                    any_moved = true;
+                    *carried = p;
+                }
+                finite &= out.iter().all(|v| v.is_finite());
             }
         }
         if !any_moved {
@@ -243,10 +250,11 @@ impl<M: TrackingModel> HistogramFilter<M> {
         if !any_moved {
             return Ok(false);
         }
-        check_finite(
-            "uncertain state returned by the tracking model's propagate",
-            &s.moved,
-        )?;
+        if !finite {
+            return Err(Error::non_finite(
+                "uncertain state returned by the tracking model's propagate",
+            ));
+        }
         s.mass.resize(n, 0.0);
         s.spare.resize(n, 0.0);
         splat(
