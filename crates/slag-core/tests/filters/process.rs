@@ -162,12 +162,13 @@ fn a_model_is_told_how_much_of_each_cells_mass_moved_in() {
     }
 }
 
-/// A 1-D world in which the states in `[lo, hi)` move one bin right, and
-/// which records every state it is asked to propagate and what the filter
-/// tells it of the move.
+/// A 1-D world in which the states in `[lo, hi)` move by `by` (one bin
+/// right unless set), and which records every state it is asked to
+/// propagate and what the filter tells it of the move.
 struct MovesOnly {
     lo: f64,
     hi: f64,
+    by: f64,
     asked: std::sync::Mutex<Vec<f64>>,
     told: std::sync::Mutex<Option<(Vec<f64>, Vec<f64>)>>,
 }
@@ -177,6 +178,7 @@ impl MovesOnly {
         Self {
             lo,
             hi,
+            by: 0.1,
             asked: std::sync::Mutex::new(Vec::new()),
             told: std::sync::Mutex::new(None),
         }
@@ -196,7 +198,7 @@ impl TrackingModel for MovesOnly {
     fn propagate(&self, _: &Transition<'_>, x: &[f64], out: &mut [f64]) -> slag_core::Result<bool> {
         self.asked.lock().unwrap().push(x[0]);
         if (self.lo..self.hi).contains(&x[0]) {
-            out[0] = x[0] + 0.1;
+            out[0] = x[0] + self.by;
             Ok(true)
         } else {
             Ok(false)
@@ -262,35 +264,15 @@ fn a_move_of_a_cell_without_mass_still_runs_the_process_update() {
     );
 }
 
-/// Moves cells at or above `from` to NaN.
-struct NanFrom {
-    from: f64,
-}
-
-impl TrackingModel for NanFrom {
-    fn layout(&self) -> StateLayout {
-        StateLayout::new(0, 1)
-    }
-    fn expected_observation(&self, _: &[f64], x: &[f64]) -> slag_core::Result<DVector<f64>> {
-        Ok(DVector::from_column_slice(x))
-    }
-    fn log_likelihood(&self, _: &[f64], _: &[f64], _: &[f64]) -> slag_core::Result<f64> {
-        Ok(0.0)
-    }
-    fn propagate(&self, _: &Transition<'_>, x: &[f64], out: &mut [f64]) -> slag_core::Result<bool> {
-        if x[0] >= self.from {
-            out[0] = f64::NAN;
-            return Ok(true);
-        }
-        Ok(false)
-    }
-}
-
 #[test]
 fn a_non_finite_propagated_state_is_an_error_and_leaves_the_belief() {
     // Only the last cell with mass moves, to NaN: named, nothing changed.
     let mut belief = with_negligible_bins();
-    let filter = HistogramFilter::new(NanFrom { from: 0.9 }, belief.grid().clone()).unwrap();
+    let to_nan = MovesOnly {
+        by: f64::NAN,
+        ..MovesOnly::new(0.9, 1.0)
+    };
+    let filter = HistogramFilter::new(to_nan, belief.grid().clone()).unwrap();
     match filter.predict(&mut belief, &moved_by(&[0.0])) {
         Err(Error::NonFinite { what }) => assert!(what.contains("propagate"), "{what}"),
         other => panic!("expected a non-finite error, got {other:?}"),

@@ -660,25 +660,73 @@ mod tests {
             b_y: scan.b_y + 1.0,
             ..scan
         };
-        // Slots 0-2 start alike; slot 3 has seen another scan before.
-        let mut reused = OffsetMemory::default();
-        reused.ensure(4);
-        let mut fresh = reused.clone();
-        for memory in [&mut reused, &mut fresh] {
-            memory.observe(&prior, 3, &other, flush);
-        }
-        // Slot 1 sees another scan this time, slot 2 the first one again.
-        let order = [(0, scan), (1, other), (2, scan), (3, scan), (0, scan)];
+        // Each slot's sums kept by hand; a scan's factor is then `ln F(S +
+        // s) − ln F(S)` straight from the prior (`ln F` of a new slot 0).
+        let mut sums = [OffsetSums::default(); 4];
+        let ln_f = |s: &OffsetSums| {
+            if *s == OffsetSums::default() {
+                0.0
+            } else {
+                prior.ln_factor_in(s, flush)
+            }
+        };
+        let mut memory = OffsetMemory::default();
+        memory.ensure(4);
         let mut last = None;
+        // Slot 1 repeats slot 0's first update and the last call slot 0's
+        // second (both answered from `last`); the others differ from the
+        // call before in their sums or their scan.
+        let order = [
+            (3, other),
+            (0, scan),
+            (1, scan),
+            (2, other),
+            (3, scan),
+            (0, scan),
+            (1, scan),
+        ];
         for (slot, s) in order {
-            let a = reused.observe_reusing(&prior, slot, &s, flush, &mut last);
-            let b = fresh.observe(&prior, slot, &s, flush);
-            assert_eq!(a.to_bits(), b.to_bits(), "slot {slot}");
+            let got = memory.observe_reusing(&prior, slot, &s, flush, &mut last);
+            let after = sums[slot].plus(&s);
+            let want = ln_f(&after) - ln_f(&sums[slot]);
+            sums[slot] = after;
+            assert_eq!(got.to_bits(), want.to_bits(), "slot {slot}");
+            assert_eq!(memory.get(slot), (after, ln_f(&after)), "slot {slot}");
         }
-        assert_eq!(reused, fresh);
-        // The last call's record is of slot 0's second scan.
-        let seen = last.unwrap();
-        assert!(seen.before.same_bits(&scan) && seen.scan.same_bits(&scan));
+    }
+
+    #[test]
+    fn a_matching_last_update_is_reused_and_any_difference_is_recomputed() {
+        let prior = OffsetPrior::new(0.024, 0.036, 0.0);
+        let scan = typical_sums();
+        let marked = Observed {
+            before: OffsetSums::default(),
+            ln_f_before: 0.0,
+            scan,
+            after: scan,
+            ln_f_after: 7.0,
+        };
+        let mut memory = OffsetMemory::default();
+        memory.ensure(1);
+        // The record's answer is taken as is (a value `ln F` never gives
+        // here), stored, and the record kept.
+        let mut last = Some(marked);
+        assert_eq!(
+            memory.observe_reusing(&prior, 0, &scan, None, &mut last),
+            7.0
+        );
+        assert_eq!(memory.get(0), (scan, 7.0));
+        // A scan that differs in one bit is computed afresh.
+        let mut memory = OffsetMemory::default();
+        memory.ensure(1);
+        let nudged = OffsetSums {
+            b_t: f64::from_bits(scan.b_t.to_bits() + 1),
+            ..scan
+        };
+        let mut last = Some(marked);
+        let got = memory.observe_reusing(&prior, 0, &nudged, None, &mut last);
+        assert_eq!(got.to_bits(), prior.ln_factor_in(&nudged, None).to_bits());
+        assert!(last.is_some_and(|seen| seen.scan.same_bits(&nudged)));
     }
 
     #[test]
