@@ -361,6 +361,15 @@ def test_experiment_writes_and_resumes(tmp_path):
     assert seen == [True], "a re-run skips finished trials"
 
 
+def test_experiment_runs_the_seeds_from_first_seed(tmp_path):
+    config = {"planner": {"controller": {"max_updates": 10}}}
+    out = slag.run_experiment(config, out=tmp_path, trials=2, first_seed=4, contingencies=["easy"])
+    assert [t["seed"] for t in out["trials"]] == [4, 5]
+    alone = slag.run_trial(config, 5, contingency="easy")
+    assert out["trials"][1]["final_error_m"] == alone.summary["final_error_m"]
+    assert (tmp_path / "trials" / "easy-4.json").exists()
+
+
 def test_experiment_refuses_a_directory_of_another_configuration(tmp_path):
     config = {"planner": {"controller": {"max_updates": 5}}}
     slag.run_experiment(config, out=tmp_path, trials=1, contingencies=["easy"], jobs=1)

@@ -110,6 +110,7 @@ def run_experiment(
     *,
     out: str | PathLike[str],
     trials: int = 12,
+    first_seed: int = 0,
     contingencies: Sequence[Contingency] = ("easy", "hard"),
     jobs: int = 1,
     progress: Callable[[dict[str, Any], bool], object] | None = None,

@@ -67,13 +67,17 @@ enum Command {
         #[arg(long, value_name = "FILE.svg")]
         figure: Option<PathBuf>,
     },
-    /// Run the paper's experiment: seeds 0..N per contingency, in parallel,
+    /// Run the paper's experiment: seeds 0..N (or S..S+N) per contingency, in parallel,
     /// resumable, with summary.json, trials.csv, summary.md and the paper's
     /// Figure 3(c, d) (figure3.svg, figure3.png) in DIR.
     Experiment {
-        /// Trials per contingency (seeds 0..N).
+        /// Trials per contingency (seeds 0..N, or from --first-seed).
         #[arg(long, default_value_t = 12)]
         trials: u64,
+        /// The first seed: runs seeds S..S+N (0, the paper's experiment, by
+        /// default; others measure a setting on seeds it was not tuned on).
+        #[arg(long, value_name = "S", default_value_t = 0)]
+        first_seed: u64,
         /// The contingencies.
         #[arg(long, value_enum, default_value = "both")]
         contingency: Which,
@@ -239,6 +243,7 @@ fn run(cli: Cli) -> Result<()> {
         }
         Command::Experiment {
             trials,
+            first_seed,
             contingency,
             jobs,
             out,
@@ -258,6 +263,7 @@ fn run(cli: Cli) -> Result<()> {
                 config: config.clone(),
                 contingencies,
                 trials,
+                first_seed,
                 jobs,
                 out: out.clone(),
             };

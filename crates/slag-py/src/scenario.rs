@@ -598,7 +598,8 @@ impl Progress for PyProgress {
     }
 }
 
-/// Runs the paper's experiment: seeds `0..trials` for each contingency on
+/// Runs the paper's experiment: seeds `first_seed..first_seed + trials`
+/// (`0..trials` by default) for each contingency on
 /// `jobs` threads, each trial written to `out` as it finishes (a re-run
 /// skips finished trials; an `out` holding another configuration's trials
 /// is a `ConfigError`), then the summary files (GIL released).
@@ -607,6 +608,7 @@ impl Progress for PyProgress {
 ///     config: a `Config`, a dict patch, or `None`.
 ///     out: the output directory.
 ///     trials: trials per contingency.
+///     first_seed: the first seed (0, the paper's experiment).
 ///     contingencies: names, in order.
 ///     jobs: worker threads.
 ///     progress: `progress(summary: dict, cached: bool)` after each trial.
@@ -618,12 +620,14 @@ impl Progress for PyProgress {
 ///     `paper_claims` (each of the paper's claims, `holds` True / False /
 ///     None, with its numbers).
 #[pyfunction]
-#[pyo3(signature = (config = None, *, out, trials = 12, contingencies = vec!["easy".to_string(), "hard".to_string()], jobs = 1, progress = None))]
+#[allow(clippy::too_many_arguments)] // (Python keyword arguments)
+#[pyo3(signature = (config = None, *, out, trials = 12, first_seed = 0, contingencies = vec!["easy".to_string(), "hard".to_string()], jobs = 1, progress = None))]
 pub fn run_experiment<'py>(
     py: Python<'py>,
     config: Option<&Bound<'py, PyAny>>,
     out: PathBuf,
     trials: u64,
+    first_seed: u64,
     contingencies: Vec<String>,
     jobs: usize,
     progress: Option<Py<PyAny>>,
@@ -637,6 +641,7 @@ pub fn run_experiment<'py>(
         config: config.clone(),
         contingencies,
         trials,
+        first_seed,
         jobs,
         out: out.clone(),
     };

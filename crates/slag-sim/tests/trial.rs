@@ -293,6 +293,7 @@ fn experiments_resume_and_do_not_depend_on_the_thread_count() {
         config: TrialConfig::default(),
         contingencies: vec![Contingency::Easy],
         trials: 2,
+        first_seed: 0,
         jobs,
         out: base.join(dir),
     };
@@ -317,6 +318,39 @@ fn experiments_resume_and_do_not_depend_on_the_thread_count() {
     let _ = std::fs::remove_dir_all(&base);
 }
 
+/// `first_seed` runs the seeds from it on: seeds 3 and 4, each the trial
+/// `run_trial` gives for that seed; a range past the last seed is an error
+/// naming `first_seed`.
+#[test]
+fn an_experiment_runs_the_seeds_from_its_first_seed() {
+    let dir = std::env::temp_dir().join(format!("slag-exp-first-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let config = TrialConfig::default();
+    let plan = ExperimentPlan {
+        config: config.clone(),
+        contingencies: vec![Contingency::Easy],
+        trials: 2,
+        first_seed: 3,
+        jobs: 2,
+        out: dir.clone(),
+    };
+    let all = run_experiment(&plan, &Count::default()).unwrap();
+    let seeds: Vec<u64> = all.iter().map(|s| s.seed).collect();
+    assert_eq!(seeds, vec![3, 4]);
+    for summary in all {
+        let alone = run_trial(&config, Contingency::Easy, summary.seed).unwrap();
+        assert_eq!(without_wall(summary), without_wall(alone.summary));
+    }
+    assert!(dir.join("trials/easy-3.json").exists());
+    let past = ExperimentPlan {
+        first_seed: u64::MAX,
+        ..plan
+    };
+    let err = run_experiment(&past, &Count::default()).unwrap_err();
+    assert!(err.to_string().contains("first_seed"), "{err}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 /// Resuming into a directory of another configuration would mix trials of
 /// both: it is an error that names `out` and the first differing key, and
 /// it leaves the finished trials and their `config.json` as they were.
@@ -330,6 +364,7 @@ fn resuming_with_another_configuration_is_an_error() {
         config: config.clone(),
         contingencies: vec![Contingency::Easy],
         trials: 1,
+        first_seed: 0,
         jobs: 1,
         out: dir.clone(),
     };

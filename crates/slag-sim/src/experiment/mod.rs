@@ -57,8 +57,12 @@ pub struct ExperimentPlan {
     pub config: TrialConfig,
     /// The contingencies, in order.
     pub contingencies: Vec<Contingency>,
-    /// Seeds `0..trials` for each contingency (at most [`MAX_TRIALS`]).
+    /// Seeds `first_seed..first_seed + trials` for each contingency (at
+    /// most [`MAX_TRIALS`]).
     pub trials: u64,
+    /// The first seed (0 for the paper's experiment; others run seeds a
+    /// choice was not tuned on).
+    pub first_seed: u64,
     /// Worker threads (≥ 1).
     pub jobs: usize,
     /// The output directory.
@@ -127,6 +131,15 @@ pub fn run_experiment(
             format!("at most {MAX_TRIALS} per contingency, got {}", plan.trials),
         ));
     }
+    let Some(end) = plan.first_seed.checked_add(plan.trials) else {
+        return Err(SimError::invalid_config(
+            "first_seed",
+            format!(
+                "{} + {} trials overflows the seeds",
+                plan.first_seed, plan.trials
+            ),
+        ));
+    };
     let config_path = plan.out.join("config.json");
     let record = config_record::to_record(&plan.config).map_err(|e| SimError::Io {
         path: config_path.display().to_string(),
@@ -137,7 +150,7 @@ pub fn run_experiment(
     let work: Vec<(Contingency, u64)> = plan
         .contingencies
         .iter()
-        .flat_map(|&c| (0..plan.trials).map(move |s| (c, s)))
+        .flat_map(|&c| (plan.first_seed..end).map(move |s| (c, s)))
         .collect();
     let next = AtomicUsize::new(0);
     let results: Mutex<Vec<TrialSummary>> = Mutex::new(Vec::with_capacity(work.len()));
