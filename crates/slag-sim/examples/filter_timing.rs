@@ -10,8 +10,10 @@
 //! alternately and prints the paired ratios of their medians.
 //!
 //! ```sh
-//! cargo run --release -p slag-sim --example filter_timing -- [calls] [paper|default]
+//! cargo run --release -p slag-sim --example filter_timing -- [calls] [paper|default] [shared-width]
 //! ```
+//!
+//! `shared-width` sets `filter.beam.shared_occluder_width`.
 
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -34,6 +36,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         None | Some("paper") => config.filter.grid = FilterGridConfig::paper(),
         Some("default") => {}
         Some(other) => return Err(format!("grid `{other}`: paper or default").into()),
+    }
+    match args.get(3).map(String::as_str) {
+        None => {}
+        Some("shared-width") => config.filter.beam.shared_occluder_width = true,
+        Some(other) => return Err(format!("option `{other}`: shared-width or nothing").into()),
     }
     let mut total = 0.0;
     for (name, contingency) in [("easy", Contingency::Easy), ("hard", Contingency::Hard)] {

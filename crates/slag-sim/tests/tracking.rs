@@ -233,6 +233,29 @@ fn fast_grid_path_matches_with_the_far_side() -> Result<(), SimError> {
     Ok(())
 }
 
+/// With the occluder's width one unknown per cell, the two paths agree
+/// (on a scan's first evidence), with the paddle moving left past the
+/// pair's far end; and they differ from the per-ray width (the width
+/// model is used).
+#[test]
+fn fast_grid_path_matches_with_a_shared_width() -> Result<(), SimError> {
+    let mut shared = ScenarioConfig::default();
+    shared.filter.beam.shared_occluder_width = true;
+    let left = Vector2::new(-0.05, 0.01);
+    let with = fast_grid_path_matches_for(&shared, left, 4)?;
+    let per_ray = fast_grid_path_matches_for(&ScenarioConfig::default(), left, 4)?;
+    let changed = with
+        .iter()
+        .zip(&per_ray)
+        .filter(|(a, b)| a.iter().zip(b.iter()).any(|(x, y)| (x - y).abs() > 1e-6))
+        .count();
+    assert!(
+        changed > 0,
+        "the shared width changed no scan's likelihoods"
+    );
+    Ok(())
+}
+
 /// Checks the fast path against the state-by-state one on an easy and a
 /// hard scene, at `steps` poses `velocity` apart (one second each);
 /// returns the fast path's log-likelihoods per scene and pose.

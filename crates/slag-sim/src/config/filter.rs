@@ -252,6 +252,19 @@ pub struct BeamConfig {
     /// alone 43 / 72 against 52 / 72; with `pressed_prior = 0.5` and
     /// `flush_probability = 0.9` see `filter.pressed_prior`).
     pub occluder_faces_at_centre: bool,
+    /// Whether the occluder's width is one unknown per cell, shared by
+    /// every ray and scan, instead of taken per ray (in profile, with
+    /// `profile_box_widths`, and its far side per ray, with
+    /// `occluder_far_side`). With `true`, where the occluder's front face
+    /// ends (its far side stands) is integrated over its prior,
+    /// `geometry.box_width_m` widened by the corner's offset within the
+    /// cell, for every ray of a scan at once (the rays the target also
+    /// reaches in the cell keep the per-ray model); with `occluder_offset =
+    /// "across_scans"` each cell keeps the interval of it its scans since
+    /// the last push allow, as it keeps its offset's posterior, else each
+    /// scan integrates it alone (see `robot::tracking`'s `width`). Default
+    /// `false` (choice: see docs/measurements.md).
+    pub shared_occluder_width: bool,
 }
 
 /// Which cells' remembered occluder-offset evidence a push forgets (see
@@ -307,6 +320,7 @@ impl Default for BeamConfig {
             flush_probability: 0.0,
             occluder_far_side: true,
             occluder_faces_at_centre: false,
+            shared_occluder_width: false,
         }
     }
 }

@@ -34,7 +34,8 @@
 //! a 2σ margin, the noise tail of front-face hits did (the belief went to
 //! the cells with the most face beyond `min`). A consistent model takes
 //! one width per cell for every ray and scan, as the occluder's offset is
-//! taken (`offset`). This one is on by default all the same: over hard
+//! taken (`offset`): `width`, with `filter.beam.shared_occluder_width`,
+//! which replaces this one. This one is on by default all the same: over hard
 //! seeds 0–287 it leaves the successes as they were (173 against 175)
 //! and takes the failures of 10 cm or more from 34 to 19 (see
 //! `BeamConfig::occluder_far_side`).

@@ -47,6 +47,7 @@ use super::far_side::FarSide;
 use super::generic::Rays;
 use super::offset::{Observed, OffsetMemory, OffsetPrior, OffsetSums};
 use super::scene::BoxFaces;
+use super::width::{SharedWidth, WidthSteps, WidthUpdate};
 
 /// Two values of `s + dx` closer than this (m) are one occluder position.
 const SAME_U: f64 = 1e-12;
@@ -922,6 +923,61 @@ impl Occluders {
         }
     }
 
+    /// Whether the ray and position of `index` (`r·n_u + m`) are paired
+    /// for a target bin whose components on the ray are `t`: both boxes
+    /// reach it (see [`Occluders::both`]).
+    #[inline(always)]
+    fn paired(&self, t: &BoxComponents, index: usize) -> bool {
+        self.stamp.get(index) == Some(&self.current)
+            && reaches(t)
+            && (self.store[0].get(index).is_some_and(|&q| q > 0.0)
+                || self.store[3].get(index).is_some_and(|&q| q > 0.0))
+    }
+
+    /// The rays paired for target bin `i` and position `m` (see
+    /// [`Occluders::paired`]), into `out`.
+    fn paired_rays(&self, target: &TargetTable, i: usize, m: usize, out: &mut Vec<usize>) {
+        out.clear();
+        let span = target.reach[i].intersect(&self.foot[m]);
+        if span.is_empty() {
+            return;
+        }
+        let (nu, nt) = (self.product.len(), target.n_rays);
+        let t_comps = &target.comps[i * nt..][..nt];
+        out.extend(
+            (span.lo..=span.hi.min(nt - 1)).filter(|&r| self.paired(&t_comps[r], r * nu + m)),
+        );
+    }
+
+    /// Position `m`'s evidence on the occluder's width over every ray (see
+    /// `width`), into `steps`.
+    fn width_steps(
+        &self,
+        m: usize,
+        (width, faces, rays, far): (
+            &SharedWidth,
+            &[OccluderFace; 2],
+            &Rays<'_>,
+            &[Option<&FarSide>],
+        ),
+        steps: &mut WidthSteps,
+    ) {
+        steps.clear();
+        for (r, reading) in rays.readings.iter().enumerate() {
+            width.add_ray(
+                r,
+                &faces[0].rays[r],
+                (self.k[0][m], self.j[0][m]),
+                &faces[1].rays[r],
+                (self.k[1][m], self.j[1][m]),
+                far.get(r).copied().flatten(),
+                reading,
+                steps,
+            );
+        }
+        steps.sort();
+    }
+
     /// `ln Π_r ρ_O,r` of position `m`.
     fn log_likelihood(&self, m: usize) -> f64 {
         self.log[m] + self.product[m].ln()
@@ -968,15 +1024,12 @@ impl Occluders {
         for r in span.lo..=span.hi.min(nt - 1) {
             let index = r * nu + m;
             let t = &t_comps[r];
-            if self.stamp.get(index) != Some(&self.current) || !reaches(t) {
+            if !self.paired(t, index) {
                 continue;
             }
             let (Some(&qf), Some(&qs)) = (s_qf.get(index), s_qs.get(index)) else {
                 continue;
             };
-            if qf <= 0.0 && qs <= 0.0 {
-                continue;
-            }
             let o = [
                 Component {
                     q: qf,
@@ -1082,6 +1135,15 @@ pub(crate) fn log_likelihoods(
     // NaN folds too: only a finite, small exponent skips the check.
     let fold = pos.max(neg).partial_cmp(&600.0) != Some(std::cmp::Ordering::Less);
     let prior: Option<&OffsetPrior> = faces.offset();
+    let width = faces.shared_width();
+    if let (Some(m), Some(_)) = (memory.as_deref_mut(), width) {
+        m.ensure_widths(out.len());
+    }
+    // Per position, its evidence on the occluder's width; a cell's paired
+    // rays.
+    let mut position_widths =
+        vec![WidthSteps::default(); if width.is_some() { layout.u.len() } else { 0 }];
+    let mut paired_rays = Vec::new();
     let mut occ = Occluders::new(layout.u.len(), n, fold, 1.0 / hit_var);
     // Per position, the rays some paired target bin reaches.
     let mut need = vec![Span::EMPTY; layout.u.len()];
@@ -1167,10 +1229,21 @@ pub(crate) fn log_likelihoods(
                 occ.ray(&occ_faces, far, r, even, reading, prior.is_some(), window);
             }
             let offset = prior.map(|_| (&occ_faces[0], rays));
+            let width_model = width.map(|w| (w, &occ_faces, rays, far_sides.as_slice()));
+            if let Some(model) = width_model {
+                for m in window.lo..=window.hi.min(layout.u.len().saturating_sub(1)) {
+                    if let Some(steps) = position_widths.get_mut(m) {
+                        occ.width_steps(m, model, steps);
+                    }
+                }
+            }
             let flush = prior.and_then(|p| p.flush_offset(dy, dtheta));
             // The last memory update of this `(dθ, dy)` (same `flush`).
             let mut last: Option<Observed> = None;
             for (m, pairs) in layout.pairs.iter().enumerate() {
+                // The last width update at this position without paired
+                // rays, and the interval it started from.
+                let mut last_width: Option<((u64, u64), WidthUpdate)> = None;
                 let o_ll = occ.log_likelihood(m);
                 let sums = occ.sums[m];
                 let o_factor = match (prior, &memory) {
@@ -1198,8 +1271,33 @@ pub(crate) fn log_likelihoods(
                         (Some(p), None) if corrected => p.ln_factor_in(&sums.plus(&delta), flush),
                         _ => o_factor,
                     };
+                    let width_factor = match (width, position_widths.get_mut(m)) {
+                        (Some(w), Some(steps)) if steps.any() => {
+                            let interval = memory
+                                .as_deref()
+                                .map_or(w.support(), |mem| mem.width_interval(slot, w));
+                            occ.paired_rays(&target, i, m, &mut paired_rays);
+                            let key = (interval.0.to_bits(), interval.1.to_bits());
+                            let update = match last_width {
+                                Some((seen, update)) if paired_rays.is_empty() && seen == key => {
+                                    update
+                                }
+                                _ => {
+                                    let update =
+                                        steps.evaluate(w, interval, |r| paired_rays.contains(&r));
+                                    last_width = paired_rays.is_empty().then_some((key, update));
+                                    update
+                                }
+                            };
+                            if let Some(mem) = memory.as_deref_mut() {
+                                mem.set_width_interval(slot, update.interval);
+                            }
+                            update.ln_factor
+                        }
+                        _ => 0.0,
+                    };
                     slot += 1;
-                    let value = target.ll[i] + o_ll + paired + factor;
+                    let value = target.ll[i] + o_ll + paired + factor + width_factor;
                     if let Some(o) = out.get_mut(cell) {
                         *o = value;
                     }

@@ -6,13 +6,14 @@ use nalgebra::{Point2, Vector2};
 use serde::{Deserialize, Serialize};
 
 use super::beam::{
-    BoxComponents, Component, RayReading, exclusive, first_hit_probabilities, pair_ratio,
+    BoxComponents, Component, RayReading, exclusive, first_hit_probabilities, pair_ratio, reaches,
     second_front_term,
 };
 use super::faces::{FaceFrame, FaceRay};
 use super::far_side::FarSide;
 use super::offset::OffsetSums;
 use super::scene::BoxFaces;
+use super::width::WidthSteps;
 
 /// One scan's rays: the laser's origin, the unit ray directions and their
 /// readings.
@@ -77,39 +78,66 @@ impl StateFaces {
 
 /// `Σ_rays ln ρ` of state `w` (4 values), plus the cell's occluder offset
 /// factor `ln F` when `faces` marginalises it (see `offset`).
+/// and the occluder width's factor of this scan alone when `faces` takes
+/// it as one unknown (see `width`).
 pub(crate) fn log_likelihood(faces: &BoxFaces, hit_var: f64, rays: &Rays<'_>, w: &[f64]) -> f64 {
     let mut sums = OffsetSums::default();
-    let ll: f64 = ray_terms(faces, hit_var, rays, w, &mut sums).sum();
-    ll + faces.offset().map_or(0.0, |prior| {
-        let flush = match w {
-            [_, _, dy, dtheta, ..] => prior.flush_offset(*dy, *dtheta),
-            _ => None,
-        };
-        prior.ln_factor_in(&sums, flush)
-    })
+    let mut steps = WidthSteps::default();
+    let ll: f64 = ray_terms(faces, hit_var, rays, w, &mut sums, Some(&mut steps)).sum();
+    let width_factor = match faces.shared_width() {
+        Some(width) if steps.any() => steps.evaluate(width, width.support(), |_| false).ln_factor,
+        _ => 0.0,
+    };
+    ll + width_factor
+        + faces.offset().map_or(0.0, |prior| {
+            let flush = match w {
+                [_, _, dy, dtheta, ..] => prior.flush_offset(*dy, *dtheta),
+                _ => None,
+            };
+            prior.ln_factor_in(&sums, flush)
+        })
 }
 
 /// Each ray's `ln ρ` of state `w`, adding its share of the offset sums to
-/// `sums` as it goes (when `faces` marginalises the offset).
+/// `sums` as it goes (when `faces` marginalises the offset), and its
+/// factors of the occluder's width to `widths` (when given and `faces`
+/// takes the width as one unknown: the rays the target does not also
+/// reach, see `width`).
 pub(crate) fn ray_terms<'a>(
     faces: &'a BoxFaces,
     hit_var: f64,
     rays: &'a Rays<'a>,
     w: &[f64],
     sums: &'a mut OffsetSums,
+    mut widths: Option<&'a mut WidthSteps>,
 ) -> impl Iterator<Item = f64> + 'a {
     let state = StateFaces::new(faces, &rays.laser, w);
     let inv_var = 1.0 / hit_var;
     rays.dirs
         .iter()
         .zip(rays.readings)
-        .map(move |(d, reading)| {
+        .enumerate()
+        .map(move |(r, (d, reading))| {
             let face_rays = state.rays(d, hit_var);
             let far = faces
                 .far_side()
                 .filter(|far| far.reachable(&rays.laser, d, reading));
             let (t, o) = state.components(far, &face_rays, reading);
             let rho = pair_ratio(&t, &o);
+            if let (Some(width), Some(steps)) = (faces.shared_width(), widths.as_deref_mut())
+                && !(reaches(&t) && reaches(&o))
+            {
+                width.add_ray(
+                    r,
+                    &face_rays[2],
+                    state.anchors[2],
+                    &face_rays[3],
+                    state.anchors[3],
+                    far,
+                    reading,
+                    steps,
+                );
+            }
             if faces.offset().is_some() && !reading.no_return {
                 let term = second_front_term(&t, &o);
                 if term > 0.0 {

@@ -48,6 +48,10 @@
 //!   see `offset`): by default its `dy` and `dθ` are not spread per ray
 //!   but marginalised as the one unknown they are, in closed form, and
 //!   remembered per cell across the scans since the last push.
+//! * **The occluder's width as one unknown** (`filter.beam.shared_occluder_width`,
+//!   see `width`): instead of per ray, where the occluder's front face ends
+//!   (and its far side stands) is integrated per cell over its prior for
+//!   the whole scan, and remembered across scans with the offset.
 //!
 //! # Speed
 //!
@@ -73,6 +77,7 @@ mod fast;
 mod generic;
 mod offset;
 mod scene;
+mod width;
 
 pub use generic::{FaceId, RayMixture, RaySurface};
 
@@ -185,6 +190,17 @@ impl BoxTracking {
             .with_far_side(
                 config.filter.beam.occluder_far_side,
                 4.0 * config.filter.hit_sigma_m(config),
+            )
+            .with_shared_width(
+                config.filter.beam.shared_occluder_width,
+                // The uniform of the `s` and `dx` bins' summed variance.
+                0.5 * grid
+                    .widths()
+                    .iter()
+                    .take(2)
+                    .map(|h| h * h)
+                    .sum::<f64>()
+                    .sqrt(),
             ),
             beam: BeamParams::new(config),
             laser,
@@ -272,9 +288,10 @@ impl BoxTracking {
     /// `(known, uncertain)` (see the module documentation), for diagnostics:
     /// which rays favour one state over another. Their sum is the state's
     /// log-likelihood (up to the constant `C`) before the likelihood
-    /// exponent and without the occluder-offset factor `ln F`, which
-    /// belongs to no ray (with `filter.beam.occluder_offset = "per_ray"`
-    /// there is none).
+    /// exponent and without the occluder-offset factor `ln F` and the
+    /// occluder-width factor, which belong to no ray (with
+    /// `filter.beam.occluder_offset = "per_ray"` and
+    /// `shared_occluder_width = false` there are none).
     pub fn ray_log_likelihoods(
         &self,
         known: &[f64],
@@ -286,10 +303,15 @@ impl BoxTracking {
         let readings = self.readings(z)?;
         let rays = self.rays(&tip, &readings);
         let mut sums = offset::OffsetSums::default();
-        Ok(
-            generic::ray_terms(&self.faces, self.beam.hit_var, &rays, uncertain, &mut sums)
-                .collect(),
+        Ok(generic::ray_terms(
+            &self.faces,
+            self.beam.hit_var,
+            &rays,
+            uncertain,
+            &mut sums,
+            None,
         )
+        .collect())
     }
 
     /// The grid's fast path on exactly its cell centres (only the

@@ -68,6 +68,7 @@
 //! memory's sums give both parts.
 
 use super::beam::{erfc, erfc_fit};
+use super::width::{SharedWidth, WidthMemory};
 
 /// The five sums `A_yy, A_yθ, A_θθ, B_y, B_θ` of one cell (see the module
 /// documentation), in units of `1/σ²`.
@@ -125,6 +126,9 @@ impl OffsetSums {
 pub(crate) struct OffsetMemory {
     entries: Vec<Entry>,
     epoch: u32,
+    /// Each cell's occluder-width posterior, when the width is one unknown
+    /// (see `width`): cleared with the entries.
+    widths: WidthMemory,
 }
 
 /// One slot of [`OffsetMemory`].
@@ -144,7 +148,26 @@ impl OffsetMemory {
             // Wrapped: no entry may look current.
             self.entries.fill(Entry::default());
             self.epoch = 1;
+            self.widths.invalidate_all(self.epoch);
         }
+    }
+
+    /// Makes room for `cells` cells' width intervals.
+    pub fn ensure_widths(&mut self, cells: usize) {
+        self.widths.ensure(cells, self.epoch);
+    }
+
+    /// Slot `slot`'s remembered interval of the occluder's front-face end
+    /// (the whole support of `width` if cleared).
+    #[inline]
+    pub fn width_interval(&self, slot: usize, width: &SharedWidth) -> (f64, f64) {
+        self.widths.interval(slot, self.epoch, width)
+    }
+
+    /// Records slot `slot`'s interval of the occluder's front-face end.
+    #[inline]
+    pub fn set_width_interval(&mut self, slot: usize, interval: (f64, f64)) {
+        self.widths.set(slot, self.epoch, interval);
     }
 
     /// Makes room for `cells` cells (forgetting everything if the count
@@ -172,6 +195,7 @@ impl OffsetMemory {
     /// Forgets the scans recorded for slot `slot` (nothing if out of range).
     pub fn forget_slot(&mut self, slot: usize) {
         let epoch = self.epoch;
+        self.widths.forget(slot, epoch);
         if let Some(e) = self.entries.get_mut(slot) {
             *e = Entry {
                 epoch,

@@ -20,6 +20,7 @@ use slag_core::belief::Grid;
 use super::faces::{CellSpread, Extent, FaceFrame};
 use super::far_side::FarSide;
 use super::offset::OffsetPrior;
+use super::width::SharedWidth;
 use crate::config::GeometryConfig;
 use crate::robot::FrontLine;
 
@@ -36,6 +37,7 @@ pub(crate) struct BoxFaces {
     occluder_spread: CellSpread,
     offset: Option<OffsetPrior>,
     far_side: Option<FarSide>,
+    shared_width: Option<SharedWidth>,
 }
 
 impl BoxFaces {
@@ -95,6 +97,7 @@ impl BoxFaces {
                 .filter(|_| bin_spread)
                 .map(|flush| OffsetPrior::new(width(2), width(3), flush)),
             far_side: None,
+            shared_width: None,
         }
     }
 
@@ -129,6 +132,30 @@ impl BoxFaces {
             }),
             ..self
         }
+    }
+
+    /// With `on`, the occluder's width is one unknown per cell (see
+    /// `width`), its corner offset within a cell by up to `offset` (m)
+    /// either way.
+    pub fn with_shared_width(self, on: bool, offset: f64) -> Self {
+        Self {
+            shared_width: on.then(|| {
+                SharedWidth::new(
+                    self.width.certain,
+                    self.width.max,
+                    offset,
+                    self.depth.certain,
+                    self.depth.max,
+                )
+            }),
+            ..self
+        }
+    }
+
+    /// The occluder's width's prior, when it is one unknown per cell.
+    #[inline]
+    pub fn shared_width(&self) -> Option<&SharedWidth> {
+        self.shared_width.as_ref()
     }
 
     /// The occluder's far side, when it is modelled.
