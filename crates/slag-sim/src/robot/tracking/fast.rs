@@ -680,16 +680,29 @@ impl FaceColumn {
 
 /// The occluder configurations of one `(dθ, dy)`: per position `u_m`, the
 /// components on the rays it reaches, their product, and the rays.
+/// What one ray left at one position for the cells that pair it with a
+/// target bin: both faces' coverage, range and term, the ratio, and the
+/// `(dθ, dy)` it was written for (64 bytes: one cache line).
+#[derive(Debug, Clone, Copy, Default)]
+#[repr(C, align(64))]
+struct Kept {
+    front: [f64; 3],
+    side: [f64; 3],
+    rho: f64,
+    stamp: u32,
+}
+
 struct Occluders {
     /// Anchors `(k, j)` of the front face and of the side face per position.
     k: [Vec<f64>; 2],
     j: [Vec<f64>; 2],
     affine: [AffineAnchors; 2],
     column: [FaceColumn; 2],
-    /// Per `(ray, position)` (index `r·n_u + m`): both faces' coverage,
-    /// range and term, the ratio, and the `(dθ, dy)` they were written for.
-    store: [Vec<f64>; 7],
-    stamp: Vec<u32>,
+    /// Per `(position, ray)` (index `m·n_rays + r`): what the ray kept
+    /// there, so that a cell's paired rays are read from consecutive
+    /// records (one cache line each).
+    store: Vec<Kept>,
+    n_rays: usize,
     current: u32,
     product: Vec<f64>,
     /// The current ray's ratio per position.
@@ -717,8 +730,8 @@ impl Occluders {
             j: [vec![0.0; nu], vec![0.0; nu]],
             affine: [AffineAnchors::default(); 2],
             column: [FaceColumn::new(nu), FaceColumn::new(nu)],
-            store: std::array::from_fn(|_| vec![0.0; nu * n_rays]),
-            stamp: vec![0; nu * n_rays],
+            store: vec![Kept::default(); nu * n_rays],
+            n_rays,
             current: 0,
             product: vec![1.0; nu],
             rho: vec![1.0; nu],
@@ -736,7 +749,7 @@ impl Occluders {
     fn begin(&mut self) {
         self.current = self.current.wrapping_add(1);
         if self.current == 0 {
-            self.stamp.iter_mut().for_each(|s| *s = 0);
+            self.store.iter_mut().for_each(|k| k.stamp = 0);
             self.current = 1;
         }
         self.product.iter_mut().for_each(|p| *p = 1.0);
@@ -838,7 +851,6 @@ impl Occluders {
         if all.is_empty() {
             return;
         }
-        let nu = self.product.len();
         let current = self.current;
         let (start, len) = (all.lo, all.hi + 1 - all.lo);
         let [front, side] = &mut self.column;
@@ -883,21 +895,18 @@ impl Occluders {
         // `need_m[r]` (the others' are never read).
         let keep = all.intersect(&self.need_m[r]);
         if !keep.is_empty() {
-            let (from, n) = (keep.lo - start, keep.hi + 1 - keep.lo);
-            let base = r * nu + keep.lo;
-            let [s_qf, s_muf, s_bf, s_qs, s_mus, s_bs, s_rho] = &mut self.store;
-            for (to, column) in [
-                (s_qf, &*fq),
-                (s_muf, fmu),
-                (s_bf, fb),
-                (s_qs, &*sq),
-                (s_mus, smu),
-                (s_bs, sb),
-                (s_rho, &*rho),
-            ] {
-                to[base..][..n].copy_from_slice(&column[from..][..n]);
+            let n_rays = self.n_rays;
+            for m in keep.lo..=keep.hi {
+                let x = m - start;
+                if let Some(kept) = self.store.get_mut(m * n_rays + r) {
+                    *kept = Kept {
+                        front: [fq[x], fmu[x], fb[x]],
+                        side: [sq[x], smu[x], sb[x]],
+                        rho: rho[x],
+                        stamp: current,
+                    };
+                }
             }
-            self.stamp[base..][..n].fill(current);
         }
         // The front face's share of the offset sums (range readings only).
         if offset && !reading.no_return {
@@ -923,15 +932,14 @@ impl Occluders {
         }
     }
 
-    /// Whether the ray and position of `index` (`r·n_u + m`) are paired
-    /// for a target bin whose components on the ray are `t`: both boxes
-    /// reach it (see [`Occluders::both`]).
+    /// What position `m` kept of ray `r`, if it is paired for a target
+    /// bin whose components on the ray are `t`: both boxes reach it (see
+    /// [`Occluders::both`]).
     #[inline(always)]
-    fn paired(&self, t: &BoxComponents, index: usize) -> bool {
-        self.stamp.get(index) == Some(&self.current)
-            && reaches(t)
-            && (self.store[0].get(index).is_some_and(|&q| q > 0.0)
-                || self.store[3].get(index).is_some_and(|&q| q > 0.0))
+    fn paired(&self, t: &BoxComponents, m: usize, r: usize) -> Option<&Kept> {
+        self.store.get(m * self.n_rays + r).filter(|k| {
+            k.stamp == self.current && reaches(t) && (k.front[0] > 0.0 || k.side[0] > 0.0)
+        })
     }
 
     /// The rays paired for target bin `i` and position `m` (see
@@ -942,10 +950,10 @@ impl Occluders {
         if span.is_empty() {
             return;
         }
-        let (nu, nt) = (self.product.len(), target.n_rays);
+        let nt = target.n_rays;
         let t_comps = &target.comps[i * nt..][..nt];
         out.extend(
-            (span.lo..=span.hi.min(nt - 1)).filter(|&r| self.paired(&t_comps[r], r * nu + m)),
+            (span.lo..=span.hi.min(nt - 1)).filter(|&r| self.paired(&t_comps[r], m, r).is_some()),
         );
     }
 
@@ -1015,35 +1023,31 @@ impl Occluders {
         offset: Option<(&OccluderFace, &Rays<'_>)>,
         delta: &mut OffsetSums,
     ) -> f64 {
-        let (nu, nt) = (self.product.len(), target.n_rays);
-        let [s_qf, s_muf, s_bf, s_qs, s_mus, s_bs, s_rho] = &self.store;
+        let nt = target.n_rays;
         let t_comps = &target.comps[i * nt..][..nt];
         let t_inv = &target.inv_rho[i * nt..][..nt];
         let mut log = 0.0;
         let mut product = 1.0;
         for r in span.lo..=span.hi.min(nt - 1) {
-            let index = r * nu + m;
             let t = &t_comps[r];
-            if !self.paired(t, index) {
-                continue;
-            }
-            let (Some(&qf), Some(&qs)) = (s_qf.get(index), s_qs.get(index)) else {
+            let Some(kept) = self.paired(t, m, r) else {
                 continue;
             };
+            let ([qf, muf, bf], [qs, mus, bs], rho) = (kept.front, kept.side, kept.rho);
             let o = [
                 Component {
                     q: qf,
-                    mu: s_muf[index],
-                    beta: s_bf[index],
+                    mu: muf,
+                    beta: bf,
                 },
                 Component {
                     q: qs,
-                    mu: s_mus[index],
-                    beta: s_bs[index],
+                    mu: mus,
+                    beta: bs,
                 },
             ];
             let pair = pair_ratio(t, &o);
-            product *= pair * t_inv[r] / s_rho[index];
+            product *= pair * t_inv[r] / rho;
             if let Some((front, rays)) = offset {
                 let reading = &rays.readings[r];
                 if !reading.no_return && qf > 0.0 {
@@ -1052,11 +1056,7 @@ impl Occluders {
                     let alone = qf * o[0].beta;
                     let paired = second_front_term(t, &o);
                     let (w_alone, w_pair) = (
-                        if alone > 0.0 {
-                            alone / s_rho[index]
-                        } else {
-                            0.0
-                        },
+                        if alone > 0.0 { alone / rho } else { 0.0 },
                         if paired > 0.0 { paired / pair } else { 0.0 },
                     );
                     if w_alone != w_pair {

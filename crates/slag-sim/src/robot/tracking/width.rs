@@ -43,7 +43,12 @@
 //! reaches in the cell (a paired ray, see `fast`) keeps the per-ray
 //! profile model. The occluder's `dy`, `dθ` offset sums (see `offset`)
 //! keep the profile's responsibilities, and the crossing `c` is taken at
-//! the cell's `dy` and `dθ` centre.
+//! the cell's `dy` and `dθ` centre. **Left out**, as in the profile model:
+//! a no return that the far side at `E` would have stopped.
+//!
+//! Measured (docs/measurements.md, 2026-12-23): no better than the profile
+//! model on held-out hard seeds (92 / 144 against 94 / 144) at 1.9× the
+//! filtering, so off by default.
 
 use super::beam::{BoxComponents, Component, RayReading, box_ratio, exclusive};
 use super::faces::FaceRay;
