@@ -55,18 +55,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         if entry["pushing_occluder"].as_bool() == Some(true) {
             break;
         }
-        let tip: Vec<f64> = entry["tip"]
-            .as_array()
-            .ok_or("tip")?
-            .iter()
-            .filter_map(|v| v.as_f64())
-            .collect();
-        let z: Vec<f64> = entry["scan"]
-            .as_array()
-            .ok_or("scan")?
-            .iter()
-            .filter_map(|v| v.as_f64())
-            .collect();
+        let (tip, z) = (numbers(entry, "tip")?, numbers(entry, "scan")?);
         model.log_likelihood_batch(&tip, &centres, &z, &mut out)?;
         total.iter_mut().zip(&out).for_each(|(t, o)| *t += o);
         let update = entry["update"].as_u64().ok_or("update")? as usize;
@@ -97,4 +86,18 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         }
     }
     Ok(())
+}
+
+/// The numbers of `entry[key]`, an error naming `key` if it is not a list
+/// of numbers.
+fn numbers(entry: &serde_json::Value, key: &str) -> Result<Vec<f64>, String> {
+    entry[key]
+        .as_array()
+        .ok_or_else(|| format!("`{key}` is not a list"))?
+        .iter()
+        .map(|v| {
+            v.as_f64()
+                .ok_or_else(|| format!("`{key}` holds {v}, not a number"))
+        })
+        .collect()
 }

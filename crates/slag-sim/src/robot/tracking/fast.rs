@@ -47,7 +47,7 @@ use super::far_side::FarSide;
 use super::generic::Rays;
 use super::offset::{Observed, OffsetMemory, OffsetPrior, OffsetSums};
 use super::scene::BoxFaces;
-use super::width::{SharedWidth, WidthSteps, WidthUpdate};
+use super::width::{OccluderRay, SharedWidth, WidthSteps, WidthUpdate};
 
 /// Two values of `s + dx` closer than this (m) are one occluder position.
 const SAME_U: f64 = 1e-12;
@@ -972,16 +972,14 @@ impl Occluders {
     ) {
         steps.clear();
         for (r, reading) in rays.readings.iter().enumerate() {
-            width.add_ray(
-                r,
-                &faces[0].rays[r],
-                (self.k[0][m], self.j[0][m]),
-                &faces[1].rays[r],
-                (self.k[1][m], self.j[1][m]),
-                far.get(r).copied().flatten(),
-                reading,
-                steps,
-            );
+            let occluder = OccluderRay {
+                front: &faces[0].rays[r],
+                anchor: (self.k[0][m], self.j[0][m]),
+                side: &faces[1].rays[r],
+                side_anchor: (self.k[1][m], self.j[1][m]),
+                far: far.get(r).copied().flatten(),
+            };
+            width.add_ray(r, &occluder, reading, steps);
         }
         steps.sort();
     }

@@ -13,7 +13,7 @@ use super::faces::{FaceFrame, FaceRay};
 use super::far_side::FarSide;
 use super::offset::OffsetSums;
 use super::scene::BoxFaces;
-use super::width::WidthSteps;
+use super::width::{OccluderRay, WidthSteps};
 
 /// One scan's rays: the laser's origin, the unit ray directions and their
 /// readings.
@@ -64,15 +64,21 @@ impl StateFaces {
         reading: &RayReading,
     ) -> (BoxComponents, BoxComponents) {
         let c = |f: usize| rays[f].component(self.anchors[f].0, self.anchors[f].1, reading);
-        let far = far.and_then(|far| {
-            let (k, j) = self.anchors[2];
-            far.component(&rays[2], k, j, reading)
-        });
-        let occluder = match far {
-            Some(side) => [Component::NONE, side],
-            None => exclusive([c(2), c(3)]),
-        };
-        (exclusive([c(0), c(1)]), occluder)
+        (
+            exclusive([c(0), c(1)]),
+            self.occluder(far, rays).profile(reading),
+        )
+    }
+
+    /// The occluder on one ray (`far` as in [`StateFaces::components`]).
+    fn occluder<'a>(&self, far: Option<&'a FarSide>, rays: &'a [FaceRay; 4]) -> OccluderRay<'a> {
+        OccluderRay {
+            front: &rays[2],
+            anchor: self.anchors[2],
+            side: &rays[3],
+            side_anchor: self.anchors[3],
+            far,
+        }
     }
 }
 
@@ -127,16 +133,7 @@ pub(crate) fn ray_terms<'a>(
             if let (Some(width), Some(steps)) = (faces.shared_width(), widths.as_deref_mut())
                 && !(reaches(&t) && reaches(&o))
             {
-                width.add_ray(
-                    r,
-                    &face_rays[2],
-                    state.anchors[2],
-                    &face_rays[3],
-                    state.anchors[3],
-                    far,
-                    reading,
-                    steps,
-                );
+                width.add_ray(r, &state.occluder(far, &face_rays), reading, steps);
             }
             if faces.offset().is_some() && !reading.no_return {
                 let term = second_front_term(&t, &o);

@@ -72,6 +72,41 @@ pub(crate) struct SharedWidth {
     depth_max: f64,
 }
 
+/// One ray's occluder at one cell: its front face's and side face's
+/// constants (for the ray's direction) and anchors (`FaceFrame::anchor`),
+/// and its far side if the reading can be the profile model's
+/// (`FarSide::reachable`).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct OccluderRay<'a> {
+    pub front: &'a FaceRay,
+    pub anchor: (f64, f64),
+    pub side: &'a FaceRay,
+    pub side_anchor: (f64, f64),
+    pub far: Option<&'a FarSide>,
+}
+
+impl OccluderRay<'_> {
+    /// The occluder's components on the ray in the profile model: its
+    /// front and side faces, or the far side in their place.
+    #[inline]
+    pub fn profile(&self, reading: &RayReading) -> BoxComponents {
+        let (k, j) = self.anchor;
+        match self
+            .far
+            .and_then(|far| far.component(self.front, k, j, reading))
+        {
+            Some(far) => [Component::NONE, far],
+            None => {
+                let (ks, js) = self.side_anchor;
+                exclusive([
+                    self.front.component(k, j, reading),
+                    self.side.component(ks, js, reading),
+                ])
+            }
+        }
+    }
+}
+
 /// One step of a ray's log-ratio in `E`: `+delta` from `at` on.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) struct Step {
@@ -131,48 +166,21 @@ impl SharedWidth {
         (self.cdf(hi) - self.cdf(lo)).max(0.0)
     }
 
-    /// The occluder's components on one ray in the profile model (front
-    /// face, side face, or the far side in their place), exactly as the
-    /// rest of the likelihood takes them (`generic::StateFaces::components`).
-    #[inline]
-    pub fn profile_components(
-        front: &FaceRay,
-        (k, j): (f64, f64),
-        side: &FaceRay,
-        (ks, js): (f64, f64),
-        far: Option<&FarSide>,
-        reading: &RayReading,
-    ) -> BoxComponents {
-        match far.and_then(|far| far.component(front, k, j, reading)) {
-            Some(far) => [Component::NONE, far],
-            None => exclusive([
-                front.component(k, j, reading),
-                side.component(ks, js, reading),
-            ]),
-        }
-    }
-
-    /// Adds ray `ray` of the occluder alone (front face constants `front`
-    /// with anchor `(k, j)` from the cell's corner, side face `side` with
-    /// `(ks, js)`; `far`: the far side if the reading can be the profile
-    /// model's) to `out`: its log-ratio `ln ρ(E)/ρ^profile` below every
-    /// step into the base, and its steps. Returns `false`, adding nothing,
-    /// when `E` cannot change the ratio (the ray crosses the front line
-    /// within every admissible width, or beyond every one moving away from
-    /// the corner).
-    #[allow(clippy::too_many_arguments)]
+    /// Adds ray `ray` of the occluder alone (`occluder`, with `reading`)
+    /// to `out`: its log-ratio `ln ρ(E)/ρ^profile` below every step into
+    /// the base, and its steps. Returns `false`, adding nothing, when `E`
+    /// cannot change the ratio (the ray crosses the front line within every
+    /// admissible width, or beyond every one moving away from the corner).
     #[inline]
     pub fn add_ray(
         &self,
         ray: usize,
-        front: &FaceRay,
-        (k, j): (f64, f64),
-        side: &FaceRay,
-        (ks, js): (f64, f64),
-        far: Option<&FarSide>,
+        occluder: &OccluderRay<'_>,
         reading: &RayReading,
         out: &mut WidthSteps,
     ) -> bool {
+        let (front, side) = (occluder.front, occluder.side);
+        let ((k, j), (ks, js)) = (occluder.anchor, occluder.side_anchor);
         if !(front.visible && k > 0.0) {
             return false;
         }
@@ -186,14 +194,7 @@ impl SharedWidth {
         if c < lo - ramp || (!toward && c > hi + ramp) {
             return false;
         }
-        let profile = box_ratio(&Self::profile_components(
-            front,
-            (k, j),
-            side,
-            (ks, js),
-            far,
-            reading,
-        ));
+        let profile = box_ratio(&occluder.profile(reading));
         let side_c = side.component(ks, js, reading);
         let met = exclusive([
             Component {
@@ -446,6 +447,18 @@ mod tests {
         }
     }
 
+    /// The occluder's front face alone (its side faces away from the
+    /// lasers of these tests; no far side in the profile).
+    fn alone(front: &FaceRay, anchor: (f64, f64)) -> OccluderRay<'_> {
+        OccluderRay {
+            front,
+            anchor,
+            side: &FaceRay::INVISIBLE,
+            side_anchor: (0.0, 0.0),
+            far: None,
+        }
+    }
+
     /// Widths over [0.12, 0.25], corners offset by up to 1.2 cm, depths
     /// over [0.1, 0.3].
     fn width() -> SharedWidth {
@@ -486,16 +499,7 @@ mod tests {
             let reading = params.reading(range(laser, d, ell, params.max_range));
             let front = frame.ray(&d, params.hit_var);
             let anchor = frame.anchor(&Point2::origin(), &laser);
-            width.add_ray(
-                i,
-                &front,
-                anchor,
-                &FaceRay::INVISIBLE,
-                (0.0, 0.0),
-                None,
-                &reading,
-                &mut steps,
-            );
+            width.add_ray(i, &alone(&front, anchor), &reading, &mut steps);
         }
         steps
     }
@@ -612,40 +616,23 @@ mod tests {
     #[test]
     fn rays_no_end_changes_add_nothing() {
         let (frame, params, w) = (frame(), params(), width());
-        let none = FaceRay::INVISIBLE;
         let mut steps = WidthSteps::default();
-        // Toward x = −0.05 on the face (c = 0.05).
-        let laser = Point2::new(0.1, -0.3);
-        let d = (Point2::new(-0.05, 0.0) - laser).normalize();
-        let reading = params.reading((Point2::new(-0.05, 0.0) - laser).norm());
-        let anchor = frame.anchor(&Point2::origin(), &laser);
-        let front = frame.ray(&d, params.hit_var);
-        assert!(!w.add_ray(
-            0,
-            &front,
-            anchor,
-            &none,
-            (0.0, 0.0),
-            None,
-            &reading,
-            &mut steps
-        ));
-        // From the right, moving away from the corner, past x = −0.4.
-        let laser = Point2::new(0.5, -0.3);
-        let d = (Point2::new(-0.4, 0.0) - laser).normalize();
-        let anchor = frame.anchor(&Point2::origin(), &laser);
-        let front = frame.ray(&d, params.hit_var);
-        let no_return = params.reading(1.5);
-        assert!(!w.add_ray(
-            1,
-            &front,
-            anchor,
-            &none,
-            (0.0, 0.0),
-            None,
-            &no_return,
-            &mut steps
-        ));
-        assert!(!steps.any());
+        // Whether the ray from `laser` toward `toward` reading `z` adds.
+        let mut adds = |laser: Point2<f64>, toward: Point2<f64>, z: f64| {
+            let d = (toward - laser).normalize();
+            let front = frame.ray(&d, params.hit_var);
+            let anchor = frame.anchor(&Point2::origin(), &laser);
+            w.add_ray(0, &alone(&front, anchor), &params.reading(z), &mut steps)
+        };
+        // Toward x = −0.05 on the face (c = 0.05), returning from it.
+        let (laser, hit) = (Point2::new(0.1, -0.3), Point2::new(-0.05, 0.0));
+        assert!(!adds(laser, hit, (hit - laser).norm()));
+        // From the right, moving away from the corner, past x = −0.4 (a
+        // no return).
+        assert!(!adds(Point2::new(0.5, -0.3), Point2::new(-0.4, 0.0), 1.5));
+        // A ray whose crossing lies within the admissible ends does add.
+        let (laser, hit) = (Point2::new(-0.1, -0.3), Point2::new(-0.18, 0.0));
+        assert!(adds(laser, hit, (hit - laser).norm()));
+        assert!(steps.any());
     }
 }
