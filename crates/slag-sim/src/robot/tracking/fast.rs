@@ -678,8 +678,6 @@ impl FaceColumn {
     }
 }
 
-/// The occluder configurations of one `(dθ, dy)`: per position `u_m`, the
-/// components on the rays it reaches, their product, and the rays.
 /// What one ray left at one position for the cells that pair it with a
 /// target bin: both faces' coverage, range and term, the ratio, and the
 /// `(dθ, dy)` it was written for (64 bytes: one cache line).
@@ -692,6 +690,8 @@ struct Kept {
     stamp: u32,
 }
 
+/// The occluder configurations of one `(dθ, dy)`: per position `u_m`, the
+/// components on the rays it reaches, their product, and the rays.
 struct Occluders {
     /// Anchors `(k, j)` of the front face and of the side face per position.
     k: [Vec<f64>; 2],
