@@ -34,10 +34,11 @@
 //! occluder-offset memory) each cell keeps the interval of `E` its scans
 //! since the last push allow — where their log-likelihood is within
 //! [`KEEP_NATS`] of its best — and takes `p(E | earlier)` as the prior
-//! restricted to it: exact while the readings agree (hard constraints, the
-//! usual case: a return below the end, a no return beyond it), and an
-//! interval that only shrinks, so a cell pays once for pinning the end,
-//! not on every scan.
+//! restricted to it. That is exact when the pieces kept have one value
+//! (readings that agree: returns below the end, no returns beyond it) and
+//! an approximation otherwise (a far side's box; tested to 0.05 nats over
+//! two scans). The interval only shrinks, so a cell pays once for pinning
+//! the end, not on every scan.
 //!
 //! **Which rays.** Only the occluder's own: a ray the target also
 //! reaches in the cell (a paired ray, see `fast`) keeps the per-ray
@@ -55,8 +56,8 @@ use super::faces::FaceRay;
 use super::far_side::FarSide;
 
 /// Pieces of `E` whose log-likelihood is within this many nats of the best
-/// stay in a cell's remembered interval (`ln 100`: the rest hold under 1 %
-/// of the posterior each).
+/// stay in a cell's remembered interval (`ln 100`: a piece left out is
+/// less than 1 % as likely, per unit of prior, as the best).
 pub(crate) const KEEP_NATS: f64 = 4.605_170_185_988_091;
 
 /// The front face's end `E`'s prior and the box depth's range.
