@@ -83,9 +83,9 @@ impl StateFaces {
 }
 
 /// `Σ_rays ln ρ` of state `w` (4 values), plus the cell's occluder offset
-/// factor `ln F` when `faces` marginalises it (see `offset`).
-/// and the occluder width's factor of this scan alone when `faces` takes
-/// it as one unknown (see `width`).
+/// factor `ln F` when `faces` marginalises it (see `offset`), and the
+/// occluder width's factor of this scan alone when `faces` takes it as one
+/// unknown (see `width`).
 pub(crate) fn log_likelihood(faces: &BoxFaces, hit_var: f64, rays: &Rays<'_>, w: &[f64]) -> f64 {
     let mut sums = OffsetSums::default();
     let mut steps = WidthSteps::default();

@@ -684,6 +684,91 @@ mod tests {
         assert!(largest > 0.1, "memory changed nothing: {largest}");
     }
 
+    /// With the occluder's width one unknown, the grid's batch remembers
+    /// per cell the interval of the front face's end its scans allow: over
+    /// two scans its width factors (the batch's values less those of the
+    /// per-ray model, whose offset memory is the same) equal, cell by
+    /// cell, the factors of that cell's own steps evaluated scan after
+    /// scan from the state-by-state path (`WidthSteps::evaluate` on the
+    /// first scan's interval). The width matters, and the memory does: the
+    /// second scan's factor given the first differs from its factor alone.
+    #[test]
+    fn remembered_widths_are_each_cells_own_scan_after_scan() {
+        let mut config = ScenarioConfig::default();
+        config.filter.beam.shared_occluder_width = true;
+        let (model, tip, z1, z2) = two_scans(&config);
+        let per_ray = BoxTracking::new(&ScenarioConfig::default(), model.geometry.line).unwrap();
+        let n = model.grid().cell_count();
+        let states = model.centres.clone();
+        let batch = |m: &BoxTracking, z: &[f64]| {
+            let mut out = vec![0.0; n];
+            m.log_likelihood_batch(&tip, &states, z, &mut out).unwrap();
+            out
+        };
+        let factors = |z: &[f64]| -> Vec<f64> {
+            let (a, b) = (batch(&model, z), batch(&per_ray, z));
+            a.iter().zip(&b).map(|(x, y)| x - y).collect()
+        };
+        let (first, second) = (factors(&z1), factors(&z2));
+        let width = model.faces.shared_width().unwrap();
+        let laser = model.laser.origin(&Point2::new(tip[0], tip[1]));
+        let (r1, r2) = (model.readings(&z1).unwrap(), model.readings(&z2).unwrap());
+        let steps_of = |readings: &[RayReading], w: &[f64]| {
+            let rays = Rays {
+                laser,
+                dirs: &model.dirs,
+                readings,
+            };
+            let mut sums = offset::OffsetSums::default();
+            let mut steps = width::WidthSteps::default();
+            let _: f64 = generic::ray_terms(
+                &model.faces,
+                model.beam.hit_var,
+                &rays,
+                w,
+                &mut sums,
+                Some(&mut steps),
+            )
+            .sum();
+            steps
+        };
+        let (mut moved, mut checked) = (0, 0);
+        for c in (0..n).step_by(7) {
+            let w = &states[4 * c..4 * c + 4];
+            let (mut s1, mut s2) = (steps_of(&r1, w), steps_of(&r2, w));
+            let one = s1
+                .any()
+                .then(|| s1.evaluate(width, width.support(), |_| false));
+            let interval = one.map_or(width.support(), |u| u.interval);
+            let two = s2.any().then(|| s2.evaluate(width, interval, |_| false));
+            let (want1, want2) = (
+                one.map_or(0.0, |u| u.ln_factor),
+                two.map_or(0.0, |u| u.ln_factor),
+            );
+            assert!(
+                (first[c] - want1).abs() < 1e-9,
+                "cell {c}, scan 1: {} vs {want1}",
+                first[c]
+            );
+            assert!(
+                (second[c] - want2).abs() < 1e-9,
+                "cell {c}, scan 2: {} vs {want2}",
+                second[c]
+            );
+            let alone = if s2.any() {
+                s2.evaluate(width, width.support(), |_| false).ln_factor
+            } else {
+                0.0
+            };
+            moved += usize::from(want1.abs() > 0.5 && (want2 - alone).abs() > 0.1);
+            checked += 1;
+        }
+        assert!(
+            checked > 5000 && moved > 100,
+            "{checked} checked, {moved} moved"
+        );
+    }
+
     /// With `offset_memory_reset = "pushed_cells"` a process update forgets
     /// the remembered scans of the cells whose new mass is mostly pushed
     /// mass, and only those: every other cell's next factor is the one

@@ -126,8 +126,8 @@ impl OffsetSums {
 pub(crate) struct OffsetMemory {
     entries: Vec<Entry>,
     epoch: u32,
-    /// Each cell's occluder-width posterior, when the width is one unknown
-    /// (see `width`): cleared with the entries.
+    /// Each cell's interval of the occluder's front-face end, when the
+    /// width is one unknown (see `width`): cleared with the entries.
     widths: WidthMemory,
 }
 

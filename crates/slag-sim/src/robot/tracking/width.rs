@@ -36,9 +36,13 @@
 //! [`KEEP_NATS`] of its best — and takes `p(E | earlier)` as the prior
 //! restricted to it. That is exact when the pieces kept have one value
 //! (readings that agree: returns below the end, no returns beyond it) and
-//! an approximation otherwise (a far side's box; tested to 0.05 nats over
-//! two scans). The interval only shrinks, so a cell pays once for pinning
-//! the end, not on every scan.
+//! an approximation otherwise: measured on the two scans of the tracking
+//! model's memory test (every third cell of the default grid), the two
+//! factors differ from the integral over both scans at once by a median
+//! of 0.001 nats, but by 0.40 at the 90th percentile, 3.3 at the 99th and
+//! 5.2 at most (a first scan whose kept pieces differ by nats, taken as
+//! flat). The interval only shrinks, so a cell pays once for pinning the
+//! end, not on every scan.
 //!
 //! **Which rays.** Only the occluder's own: a ray the target also
 //! reaches in the cell (a paired ray, see `fast`) keeps the per-ray
@@ -547,11 +551,12 @@ mod tests {
         }
     }
 
-    /// A second scan from elsewhere narrows the interval further, and the
-    /// two factors add up to the factor of both scans' evidence at once:
-    /// to 0.05 nats, as the memory takes the first scan's posterior as
-    /// flat over the interval it keeps (the far side's box is not; hard
-    /// constraints alone are exact, see the next test).
+    /// A second scan from elsewhere narrows the interval further, and on
+    /// this scene the two factors add up to the factor of both scans'
+    /// evidence at once to 0.05 nats (not in general: the memory takes the
+    /// first scan's posterior as flat over the interval it keeps, see the
+    /// module documentation; hard constraints alone are exact, see the next
+    /// test).
     #[test]
     fn scans_of_the_end_follow_the_chain_rule() {
         let w = width();
