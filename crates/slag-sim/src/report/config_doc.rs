@@ -326,6 +326,10 @@ const DOCS: &[(&str, &str)] = &[
         "Control steps (each with a scan and a filter update) per planning step: the planner's step is `action_repeat × control.dt_s`. Default 5 (choice: a 20-knot plan then spans 9.5 s, enough to reach the corner 0.35 m away at 0.05 m/s).",
     ),
     (
+        "planner.execute_at_speed_limit",
+        "Execute each planning step's motion at up to the speed limit: a step planned at a fraction `f` of `control.max_speed_mps` moves the same displacement in `max(1, ⌈f · action_repeat⌉)` control steps (each with a scan and a filter update) instead of `action_repeat`. The path is unchanged; slow plans take fewer updates. Default `false` (the paper: every step is held for its whole duration).",
+    ),
+    (
         "planner.seeds",
         "Start each goal-directed SQP from the straight, sweep and push templates as well. Default `true`.",
     ),

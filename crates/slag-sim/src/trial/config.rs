@@ -29,6 +29,15 @@ pub struct BoxPlannerConfig {
     /// Default 5 (choice: a 20-knot plan then spans 9.5 s, enough to reach
     /// the corner 0.35 m away at 0.05 m/s).
     pub action_repeat: usize,
+    /// Execute each planning step's motion at up to the speed limit: a
+    /// step whose planned velocity is a fraction `f` of
+    /// `control.max_speed_mps` (in `‖·‖∞`) moves the same displacement in
+    /// `max(1, ⌈f · action_repeat⌉)` control steps (each with a scan and
+    /// a filter update) instead of `action_repeat`. The plan's path is
+    /// unchanged; a slow plan (the last approach, which the action cost
+    /// spreads over the whole horizon) takes fewer updates. Default
+    /// `false` (the paper: every step is held for its whole duration).
+    pub execute_at_speed_limit: bool,
     /// Start each goal-directed SQP from the straight, sweep and push
     /// templates as well. Default `true`.
     pub seeds: bool,
@@ -112,6 +121,7 @@ impl Default for BoxPlannerConfig {
             },
             model: PlanningModelConfig::default(),
             action_repeat: 5,
+            execute_at_speed_limit: false,
             seeds: true,
             target_guard_probability: 0.05,
             max_tip_depth_m: 0.04,

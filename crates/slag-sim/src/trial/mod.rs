@@ -145,6 +145,9 @@ pub fn run_trial_observed(
     let scene = sample_scene(scenario, contingency, &mut stream(0))?;
     let physics = PhysicsWorld::new(scenario, &scene)?;
     let mut world = BoxWorld::new(physics, stream(1), config.planner.action_repeat);
+    if config.planner.execute_at_speed_limit {
+        world = world.at_speed_limit(scenario.control.max_speed_mps);
+    }
 
     // Initial perception: RANSAC on the first scans fixes the frame.
     let first = world.scan();

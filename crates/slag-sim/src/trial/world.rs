@@ -37,6 +37,9 @@ pub struct BoxWorld {
     world: PhysicsWorld,
     noise: ChaCha8Rng,
     repeat: usize,
+    /// With `Some(v)`, a step's motion runs at up to `v` (`‖·‖∞`, m/s) in
+    /// fewer control steps (see [`BoxWorld::at_speed_limit`]).
+    speed_limit: Option<f64>,
     /// Per control step, for metrics.
     pub truth: Vec<StepTruth>,
     /// The scans taken, in order.
@@ -53,11 +56,39 @@ impl BoxWorld {
             world,
             noise,
             repeat,
+            speed_limit: None,
             truth: Vec::new(),
             scans: Vec::new(),
             physics_time: Duration::ZERO,
             guard: None,
         }
+    }
+
+    /// Executes each action's motion (`repeat` control steps at `u`) at up
+    /// to `max_speed` (`‖·‖∞`, m/s): in `n = max(1, ⌈repeat ‖u‖∞ /
+    /// max_speed⌉)` control steps at `u · repeat / n`, each with a scan
+    /// (`n ≤ repeat` for an action within the bound). The same path in
+    /// fewer scans.
+    pub fn at_speed_limit(mut self, max_speed: f64) -> Self {
+        self.speed_limit = Some(max_speed);
+        self
+    }
+
+    /// The control steps an action `u` takes, and the velocity held over
+    /// them (see [`BoxWorld::at_speed_limit`]).
+    fn steps_for(&self, u: Vector2<f64>) -> (usize, Vector2<f64>) {
+        let Some(limit) = self.speed_limit else {
+            return (self.repeat, u);
+        };
+        let needed = self.repeat as f64 * u.amax() / limit;
+        // (A relative slack so an action at the bound is not rounded up
+        // past `repeat`; NaN falls to `repeat`, and `step` rejects it.)
+        let n = if needed.is_finite() {
+            ((needed * (1.0 - 1e-12)).ceil() as usize).clamp(1, self.repeat)
+        } else {
+            self.repeat
+        };
+        (n, u * (self.repeat as f64 / n as f64))
     }
 
     /// Guards every control step's motion with `guard`.
@@ -101,14 +132,15 @@ impl World for BoxWorld {
 
     fn execute(&mut self, u: &DVector<f64>) -> slag_core::Result<Vec<Measurement>> {
         slag_core::error::check_len("box action", 2, u.len())?;
-        let mut out = Vec::with_capacity(self.repeat);
-        for _ in 0..self.repeat {
+        let (steps, v) = self.steps_for(Vector2::new(u[0], u[1]));
+        let mut out = Vec::with_capacity(steps);
+        for _ in 0..steps {
             let start = Instant::now();
             let report = self
                 .world
                 .step(match &self.guard {
-                    Some(g) => g.clip(self.world.paddle_tip(), Vector2::new(u[0], u[1])),
-                    None => Vector2::new(u[0], u[1]),
+                    Some(g) => g.clip(self.world.paddle_tip(), v),
+                    None => v,
                 })
                 .map_err(|e| slag_core::Error::model("world", e))?;
             self.physics_time += start.elapsed();
@@ -130,5 +162,60 @@ impl World for BoxWorld {
             });
         }
         Ok(out)
+    }
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)] // a failed unwrap is a failed test
+mod tests {
+    use rand::SeedableRng;
+
+    use super::*;
+    use crate::{Contingency, ScenarioConfig, sample_scene};
+
+    /// A world whose paddle moves freely backwards (away from the boxes).
+    fn world(config: &ScenarioConfig) -> BoxWorld {
+        let mut rng = ChaCha8Rng::seed_from_u64(4);
+        let scene = sample_scene(config, Contingency::Easy, &mut rng).unwrap();
+        BoxWorld::new(PhysicsWorld::new(config, &scene).unwrap(), rng, 5)
+    }
+
+    #[test]
+    fn at_the_speed_limit_an_action_moves_as_far_in_fewer_scans() {
+        let config = ScenarioConfig::default();
+        let (v_max, dt) = (config.control.max_speed_mps, config.control.dt_s);
+        // (planned velocity, control steps expected: ⌈5 ‖u‖∞ / v_max⌉)
+        for (u, steps) in [
+            ([0.0, -v_max], 5),
+            ([0.3 * v_max, -0.5 * v_max], 3),
+            ([0.01 * v_max, -0.2 * v_max], 1),
+            ([0.0, 0.0], 1),
+            ([-0.81 * v_max, -0.1 * v_max], 5),
+        ] {
+            let u = dvector![u[0], u[1]];
+            let mut held = world(&config);
+            let mut fast = world(&config).at_speed_limit(v_max);
+            let before = fast.known_state();
+            let a = held.execute(&u).unwrap();
+            let b = fast.execute(&u).unwrap();
+            assert_eq!(a.len(), 5);
+            assert_eq!(b.len(), steps, "u = {u:?}");
+            // The same displacement, `5 dt u`, both ways (a free paddle
+            // moves as commanded), and never faster than the limit.
+            let planned = &before + &u * (5.0 * dt);
+            let ends = [&a.last().unwrap().known, &b.last().unwrap().known];
+            for end in ends {
+                assert!(
+                    (end - &planned).amax() < 1e-9,
+                    "u = {u:?}: {end} vs {planned}"
+                );
+            }
+            let mut tip = before.clone();
+            for m in &b {
+                assert!((&m.known - &tip).amax() <= v_max * dt * (1.0 + 1e-9));
+                tip = m.known.clone();
+            }
+            assert_eq!(fast.truth.len(), steps);
+        }
     }
 }
