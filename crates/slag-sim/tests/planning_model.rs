@@ -218,6 +218,39 @@ fn observation_derivatives_match_finite_differences() {
     }
 }
 
+/// Far from both corners (the paddle can wander a metre or more away:
+/// hard seed 3 with pushing disabled planned from 1.6 m left of the
+/// target), the ray reads the face under it, with finite derivatives equal
+/// to its geometry's: the occluder's face runs on to the left (its far end
+/// is not modelled), the target's to the right.
+#[test]
+fn observation_derivatives_are_finite_and_exact_far_from_the_corners() {
+    let angle = 0.05_f64;
+    let target = BoxPose::target(Point2::new(0.02, 0.36), angle);
+    let m = model(true_line(&target), 0.005);
+    let origin = m.geometry.line.origin;
+    // Occluder flush (`w = 0` but for `s`), so both faces lie on the line.
+    for tip_x in [-1.6, -3.0, -50.0, 1.6, 3.0, 50.0] {
+        let x = dvector![tip_x, 0.1, 0.0, 0.0, 0.0, 0.0];
+        let laser = m.laser_origin(&Point2::new(tip_x, 0.1));
+        // The line at `x = laser.x`, straight ahead of the laser.
+        let exact = origin.y + (laser.x - origin.x) * angle.tan() - laser.y;
+        let h = m.observe(&x).unwrap()[0];
+        assert!((h - exact).abs() < 1e-9, "x = {tip_x}: {h} vs {exact}");
+        let jac = Observation::jacobian(&m, &x).unwrap();
+        // d/d(tip x) is the line's slope, d/d(tip y) is −1.
+        assert!((jac[0] - angle.tan()).abs() < 1e-9, "x = {tip_x}: {jac}");
+        assert!((jac[1] + 1.0).abs() < 1e-9, "x = {tip_x}: {jac}");
+        let second = m.jacobian_derivatives(&x).unwrap();
+        assert!(
+            second.iter().all(|d| d.iter().all(|v| v.is_finite())),
+            "x = {tip_x}: {second:?}"
+        );
+        // The range is affine in the tip: no curvature along it.
+        assert!(second[0][0].abs() < 1e-9 && second[1][1].abs() < 1e-9);
+    }
+}
+
 /// The goal's allocation-free squared norm is the squared distance from
 /// the tip to the target's corner at `s` along the line, worked out here,
 /// and bit for bit the residual's (`Θ` uses it; the trace must not depend

@@ -20,8 +20,19 @@ use slag_core::error::check_len;
 use slag_core::model::{ActionBounds, Dynamics, Goal, Observation, StateLayout};
 
 /// The logistic step `1/(1 + e^{−s})`, of an `f64` or of a dual number.
+/// Below `s = −100` it is computed as `eˢ/(1 + eˢ)`: there `e^{−s}` would
+/// soon overflow the derivatives (the second derivative of `1/(1 +
+/// e^{−s})` holds `e^{−3s}`, infinite for `s < −237`, i.e. a ray 1.2 m
+/// from a corner at `L = 5 mm`), and `0 · ∞` is NaN. Above it the first
+/// form is kept: its derivatives are finite there (`e^{−3s} ≤ e^{300}`),
+/// and the two differ in rounding, which would change every plan.
 fn logistic<D: DualNum<Primitive = f64> + Copy>(s: D) -> D {
-    (D::from(1.0) + (-s).exp()).recip()
+    if s.re() >= -100.0 {
+        (D::from(1.0) + (-s).exp()).recip()
+    } else {
+        let e = s.exp();
+        e / (D::from(1.0) + e)
+    }
 }
 
 /// `ln(1 + eˣ)` without overflow.
