@@ -225,9 +225,9 @@ def test_scene_and_line_are_dicts(short_trial):
 
 def test_relocalisations_are_listed_with_their_lines(short_trial):
     assert short_trial.relocalisations == []
-    # Hard seed 92 pushes its target; re-localising (the default), it
-    # refits the face.
-    r = slag.run_trial(None, 92, contingency="hard")
+    # Hard seed 324 pushes its target 5.9 cm; re-localising (the default),
+    # it refits the face.
+    r = slag.run_trial(None, 324, contingency="hard")
     assert r.relocalisations, "no re-localisation"
     raw = json.loads(r.to_json())["relocalisations"]
     assert len(raw) == len(r.relocalisations)

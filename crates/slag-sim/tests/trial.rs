@@ -157,10 +157,9 @@ fn a_streamed_trial_is_its_result_and_its_live_log_the_logged_result() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
-/// Hard seed 92 pushes the target (its belief was sure of a corner right
-/// of the true one; without re-localisation the trial ends 7.4 cm off,
-/// the target pushed 5.3 cm; 18.7 and 18.3 cm with the depth limit of
-/// before 2026-12-21). Re-localising (the default), the trial
+/// Hard seed 324 pushes the target 5.9 cm (without re-localisation the
+/// trial ends 10.3 cm off; until 2026-12-23, before execution at the speed
+/// limit, the test's trial was seed 92, 7.4 cm off without it). Re-localising (the default), the trial
 /// stops, refits the face and still reaches the true corner; the records
 /// stay numbered as one trial, each placed on the line it was made on, and
 /// the live log equals the post-hoc log of the result.
@@ -172,7 +171,7 @@ fn a_trial_that_pushed_its_target_relocalises_and_still_reaches_the_corner() {
     std::fs::create_dir_all(&dir).unwrap();
     let path = dir.join("live.mcap");
     let mut sink = Streamed::to(LiveLog::create(&path, &config).unwrap());
-    let result = run_trial_observed(&config, Contingency::Hard, 92, &mut sink).unwrap();
+    let result = run_trial_observed(&config, Contingency::Hard, 324, &mut sink).unwrap();
     let s = &result.summary;
     assert!(s.target_moved_m > 0.02, "the target was not pushed: {s:?}");
     assert!(!result.relocalisations.is_empty(), "no re-localisation");
@@ -196,9 +195,14 @@ fn a_trial_that_pushed_its_target_relocalises_and_still_reaches_the_corner() {
             .rfind(|p| p.after_update < r.after_update)
             .unwrap();
         assert_eq!(stopped.end, Some(slag_core::planner::PlanEnd::Stopped));
-        assert_eq!(
-            stopped.after_update + 5 * stopped.steps_executed,
-            r.after_update
+        // Each executed step took 1 to `action_repeat` control steps (at
+        // the speed limit, see `planner.execute_at_speed_limit`).
+        let updates = r.after_update - stopped.after_update;
+        let steps = stopped.steps_executed;
+        let repeat = config.planner.action_repeat;
+        assert!(
+            (steps..=repeat * steps).contains(&updates),
+            "{updates} updates in {steps} steps"
         );
     }
     // Each record's MAP error is its corner on the line it was made on.
@@ -224,7 +228,7 @@ fn a_trial_that_pushed_its_target_relocalises_and_still_reaches_the_corner() {
     // The paper's robot, which never re-localises, ends far from the corner.
     let off =
         TrialConfig::from_toml_str("[planner.relocalise]\nmax_relocalisations = 0\n").unwrap();
-    let plain = run_trial(&off, Contingency::Hard, 92).unwrap();
+    let plain = run_trial(&off, Contingency::Hard, 324).unwrap();
     assert!(plain.relocalisations.is_empty());
     assert!(plain.summary.final_error_m > 0.05, "{:?}", plain.summary);
 }
@@ -244,18 +248,16 @@ fn deepest_and_turn(result: &slag_sim::trial::TrialResult) -> (f64, f64) {
     (deepest, turn)
 }
 
-/// Hard seed 5: without a depth limit its first push, at the occluder's
-/// right end, takes the tip 19.6 cm behind the line and turns the occluder
-/// 0.42 rad, beyond the filter grid's ±0.2 rad; the belief, localised to 3
-/// mm mid-push, loses the corner, the paddle then shoves the target 15 cm
-/// and the trial ends 6.4 cm off. With the default limit (0.04 m) the tip
-/// stops at that depth, the occluder turns 0.087 rad, and the trial ends
-/// 0.2 cm from the corner (with the grid's deepest `dy`, 0.108 m, the
-/// default until 2026-12-21: 0.185 rad and 1.1 cm).
+/// Hard seed 141: without a depth limit the tip goes 19.9 cm behind the
+/// line, the occluder turns 0.31 rad (beyond the filter grid's ±0.2 rad),
+/// the target is pushed 19 cm and the trial ends 8.7 cm off. With the
+/// default limit (0.04 m) the tip stops at that depth, the occluder turns
+/// 0.007 rad, and the trial ends 0.9 cm from the corner. (Until 2026-12-23,
+/// before execution at the speed limit, the test's trial was seed 5.)
 #[test]
 fn the_tip_stays_within_the_depth_limit_and_the_occluder_within_the_grids_turn() {
     let config = TrialConfig::default();
-    let limited = run_trial(&config, Contingency::Hard, 5).unwrap();
+    let limited = run_trial(&config, Contingency::Hard, 141).unwrap();
     let (deepest, turn) = deepest_and_turn(&limited);
     let limit = config.planner.max_tip_depth_m;
     assert!(limit < config.scenario.filter.grid.dy_m.max);
@@ -266,7 +268,7 @@ fn the_tip_stays_within_the_depth_limit_and_the_occluder_within_the_grids_turn()
     assert!(limited.summary.success, "{:?}", limited.summary);
 
     let off = TrialConfig::from_toml_str("[planner]\nmax_tip_depth_m = inf\n").unwrap();
-    let unlimited = run_trial(&off, Contingency::Hard, 5).unwrap();
+    let unlimited = run_trial(&off, Contingency::Hard, 141).unwrap();
     let (deepest, turn) = deepest_and_turn(&unlimited);
     assert!(deepest > 0.15, "tip only {deepest} m deep");
     assert!(turn > 0.3, "the occluder turned only {turn} rad");

@@ -323,11 +323,11 @@ const DOCS: &[(&str, &str)] = &[
     ("planner.model", "The smooth planning models."),
     (
         "planner.action_repeat",
-        "Control steps (each with a scan and a filter update) per planning step: the planner's step is `action_repeat × control.dt_s`. Default 5 (choice: a 20-knot plan then spans 9.5 s, enough to reach the corner 0.35 m away at 0.05 m/s).",
+        "Control steps (each with a scan and a filter update) per planning step: the planner's step is `action_repeat × control.dt_s` (executed in fewer control steps when slow, see `planner.execute_at_speed_limit`). Default 5 (choice: a 20-knot plan then spans 9.5 s, enough to reach the corner 0.35 m away at 0.05 m/s).",
     ),
     (
         "planner.execute_at_speed_limit",
-        "Execute each planning step's motion at up to the speed limit: a step planned at a fraction `f` of `control.max_speed_mps` moves the same displacement in `max(1, ⌈f · action_repeat⌉)` control steps (each with a scan and a filter update) instead of `action_repeat`. The path is unchanged; slow plans take fewer updates. Default `false` (the paper: every step is held for its whole duration).",
+        "Execute each planning step's motion at up to the speed limit: a step planned at a fraction `f` of `control.max_speed_mps` moves the same displacement in `max(1, ⌈f · action_repeat⌉)` control steps (each with a scan and a filter update) instead of `action_repeat`. The path is unchanged; slow plans (the last approach, which the action cost spreads over the whole horizon) take fewer updates. `false` holds every step for its whole duration. Default `true` (choice, measured 2026-12-23: hard seeds 0–575 405 / 576 against 404 / 576 with `false`, 69 trials won and 68 lost, the median hard trial 151–159 updates against 236–253.5 per block of 144 seeds; easy seeds 0–71 72 / 72 either way, median 83.5 against 96).",
     ),
     (
         "planner.seeds",

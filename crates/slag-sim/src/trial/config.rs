@@ -25,7 +25,8 @@ pub struct BoxPlannerConfig {
     /// The smooth planning models.
     pub model: PlanningModelConfig,
     /// Control steps (each with a scan and a filter update) per planning
-    /// step: the planner's step is `action_repeat × control.dt_s`.
+    /// step: the planner's step is `action_repeat × control.dt_s` (executed
+    /// in fewer control steps when slow, see `execute_at_speed_limit`).
     /// Default 5 (choice: a 20-knot plan then spans 9.5 s, enough to reach
     /// the corner 0.35 m away at 0.05 m/s).
     pub action_repeat: usize,
@@ -36,7 +37,12 @@ pub struct BoxPlannerConfig {
     /// a filter update) instead of `action_repeat`. The plan's path is
     /// unchanged; a slow plan (the last approach, which the action cost
     /// spreads over the whole horizon) takes fewer updates. Default
-    /// `false` (the paper: every step is held for its whole duration).
+    /// `true` (choice, measured 2026-12-23 against `false`, every step held
+    /// for its whole duration: hard seeds 0–575 405 / 576 against 404 /
+    /// 576, 69 trials won and 68 lost, failures of 10 cm or more 40
+    /// against 39, the median hard trial 151–159 updates against 236–253.5
+    /// per block of 144 seeds; easy seeds 0–71 72 / 72 either way, median
+    /// 83.5 updates against 96).
     pub execute_at_speed_limit: bool,
     /// Start each goal-directed SQP from the straight, sweep and push
     /// templates as well. Default `true`.
@@ -121,7 +127,7 @@ impl Default for BoxPlannerConfig {
             },
             model: PlanningModelConfig::default(),
             action_repeat: 5,
-            execute_at_speed_limit: false,
+            execute_at_speed_limit: true,
             seeds: true,
             target_guard_probability: 0.05,
             max_tip_depth_m: 0.04,
