@@ -308,25 +308,86 @@ fn unreachable_goal_falls_back_to_an_information_plan_and_says_so() {
     });
 }
 
+/// The fallback of an unreachable goal (as in the test above) with
+/// `fallback_goal_distance`: the information plan when it ends within the
+/// distance of the goal or no farther than the goal-directed iterate, that
+/// iterate otherwise.
+#[test]
+fn a_far_fallback_gives_way_to_the_nearer_goal_directed_iterate() {
+    let filter = step_edge::histogram_filter().unwrap();
+    let prior = step_edge::histogram_prior().unwrap();
+    let end_distance = |solve: &slag_core::planner::DirTranSolution| {
+        let end = solve.evaluation.states[0].last().unwrap();
+        slag_core::model::Goal::residual_norm_squared(&StepEdge, end)
+            .unwrap()
+            .sqrt()
+    };
+    let mut fired = false;
+    for seed in 0..6 {
+        let plan_with = |limit: Option<f64>| {
+            let mut settings = trial_settings().planner;
+            settings.horizon = 3;
+            settings.fallback_goal_distance = limit;
+            let planner = Planner::new(&StepEdge, &StepEdge, &StepEdge, &filter, settings).unwrap();
+            let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(seed);
+            let samples = planner
+                .draw_samples(&prior, &[step_edge::START], &mut rng)
+                .unwrap();
+            planner
+                .create_plan(&prior, samples, None, 0.01, 0.5, false)
+                .unwrap()
+        };
+        let free = plan_with(None);
+        let (goal, info) = (&free.solves[0], &free.solves[1]);
+        assert!(!goal.converged() && !free.goal_directed(), "seed {seed}");
+        let (from_goal, from_info) = (end_distance(goal), end_distance(info));
+        // Far beyond either end: the information plan, as without a limit.
+        assert!(!plan_with(Some(10.0)).goal_directed(), "seed {seed}");
+        // Half-way to the information plan's end: the nearer plan.
+        let limited = plan_with(Some(0.5 * from_info));
+        assert_eq!(
+            limited.goal_directed(),
+            from_goal < from_info,
+            "seed {seed}"
+        );
+        if limited.goal_directed() {
+            fired = true;
+            assert_eq!(limited.actions(), goal.actions.as_slice(), "seed {seed}");
+        }
+    }
+    assert!(fired, "no seed had a goal-directed iterate nearer the goal");
+}
+
 #[test]
 fn bad_settings_name_the_field() {
     let filter = step_edge::histogram_filter().unwrap();
     type Mutation = Box<dyn Fn(&mut ControllerSettings)>;
     let cases: Vec<(Mutation, &str)> = vec![
-        (Box::new(|s| s.planner.samples = 1), "samples"),
-        (Box::new(|s| s.planner.horizon = 1), "horizon"),
-        (Box::new(|s| s.planner.samples = usize::MAX), "samples"),
-        (Box::new(|s| s.planner.horizon = 1 << 40), "horizon"),
+        (Box::new(|s| s.planner.samples = 1), "planner.samples"),
+        (Box::new(|s| s.planner.horizon = 1), "planner.horizon"),
+        (
+            Box::new(|s| s.planner.samples = usize::MAX),
+            "planner.samples",
+        ),
+        (Box::new(|s| s.planner.horizon = 1 << 40), "planner.horizon"),
         (
             Box::new(|s| {
                 s.planner.samples = MAX_SAMPLES;
                 s.planner.horizon = MAX_HORIZON;
             }),
-            "horizon",
+            "planner.horizon",
         ),
         (
             Box::new(|s| s.planner.min_relative_density = 0.0),
-            "min_relative_density",
+            "planner.min_relative_density",
+        ),
+        (
+            Box::new(|s| s.planner.fallback_goal_distance = Some(0.0)),
+            "planner.fallback_goal_distance",
+        ),
+        (
+            Box::new(|s| s.planner.fallback_goal_distance = Some(f64::NAN)),
+            "planner.fallback_goal_distance",
         ),
         (Box::new(|s| s.goal_radius = -1.0), "goal_radius"),
         (Box::new(|s| s.goal_probability = 1.5), "goal_probability"),

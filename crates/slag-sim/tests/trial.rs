@@ -275,6 +275,49 @@ fn the_tip_stays_within_the_depth_limit_and_the_occluder_within_the_grids_turn()
     assert!(!unlimited.summary.success, "{:?}", unlimited.summary);
 }
 
+/// Hard seed 499: a goal-directed solve that does not converge falls back
+/// to the information plan, which sweeps the tip 0.38 m left; the goal is
+/// then beyond one plan's reach, every later goal-directed solve fails, and
+/// the paddle stands there to the update limit, 49.6 cm off. With the
+/// default `fallback_goal_distance` (0.3 m) the failed goal-directed
+/// iterate, which ends nearer, replaces such a fallback: the tip stays
+/// near the boxes and the trial succeeds.
+#[test]
+fn a_failed_goal_directed_solve_does_not_carry_the_paddle_away() {
+    let config = TrialConfig::default();
+    let kept = run_trial(&config, Contingency::Hard, 499).unwrap();
+    // The tip's distances from the true corner, update by update.
+    let distances = |r: &slag_sim::trial::TrialResult| -> Vec<f64> {
+        r.trace
+            .iter()
+            .map(|u| {
+                let tip = nalgebra::Point2::new(u.tip[0], u.tip[1]);
+                (tip - u.true_target.unwrap().corner).norm()
+            })
+            .collect()
+    };
+    let farthest = |d: &[f64]| d.iter().copied().fold(0.0_f64, f64::max);
+    let near = distances(&kept);
+    assert!(kept.summary.success, "{:?}", kept.summary);
+    // Never farther from the corner than where it started (0.39 m).
+    assert!(
+        farthest(&near) <= near[0],
+        "the tip went {} m away",
+        farthest(&near)
+    );
+    let off =
+        TrialConfig::from_toml_str("[planner.controller.planner]\nfallback_goal_distance = inf\n")
+            .unwrap();
+    let away = run_trial(&off, Contingency::Hard, 499).unwrap();
+    let far = distances(&away);
+    assert!(
+        farthest(&far) > near[0] + 0.1,
+        "the tip went only {} m away",
+        farthest(&far)
+    );
+    assert!(away.summary.final_error_m > 0.4, "{:?}", away.summary);
+}
+
 #[derive(Default)]
 struct Count {
     cached: Mutex<usize>,
@@ -471,6 +514,20 @@ fn bad_trial_configuration_names_the_field() {
         matches!(&err, SimError::InvalidConfig { field, .. } if field == "planner.controller.goal_radius"),
         "{err}"
     );
+    // The planner's own settings, by their path in the file.
+    for (text, field) in [
+        ("action_cost = -1.0", "action_cost"),
+        ("fallback_goal_distance = 0.0", "fallback_goal_distance"),
+        ("fallback_goal_distance = nan", "fallback_goal_distance"),
+    ] {
+        let err = TrialConfig::from_toml_str(&format!("[planner.controller.planner]\n{text}\n"))
+            .unwrap_err();
+        let path = format!("planner.controller.planner.{field}");
+        assert!(
+            matches!(&err, SimError::InvalidConfig { field, .. } if *field == path),
+            "{text}: {err}"
+        );
+    }
     // A scenario field is named by its path in the file, under `scenario`.
     let err = TrialConfig::from_toml_str("[scenario.laser]\nfov_rad = 3.5\n").unwrap_err();
     assert!(

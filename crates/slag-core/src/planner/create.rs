@@ -204,6 +204,14 @@ where
         }
     }
 
+    /// How far `solve`'s hypothesis ends from the goal, `‖g(x¹_T)‖`.
+    fn end_distance(&self, solve: &DirTranSolution) -> Result<f64> {
+        match solve.evaluation.states.first().and_then(|s| s.last()) {
+            Some(end) => Ok(self.goal.residual_norm_squared(end)?.sqrt()),
+            None => Err(Error::model("planner", "a solve without states")),
+        }
+    }
+
     /// The nominal beliefs of `solve`: `b̄_1 = b`,
     /// `b̄_{t+1} = G(b̄_t, u_t, h(x¹_{t+1}))` with the tracking model's
     /// expected observation at the hypothesis's trajectory.
@@ -345,7 +353,17 @@ where
             let info = solve_dirtran(&self.request(&samples, None, horizon), &warm)?;
             // Keep the goal-directed plan when the information plan failed
             // and the goal-directed one did not.
-            let use_info = info.converged() || !plan.solves[0].converged();
+            let mut use_info = info.converged() || !plan.solves[0].converged();
+            if use_info
+                && !plan.solves[0].converged()
+                && let Some(limit) = self.settings.fallback_goal_distance
+            {
+                let goal = &plan.solves[0];
+                let (from_goal, from_info) = (self.end_distance(goal)?, self.end_distance(&info)?);
+                if from_info > limit && from_goal < from_info {
+                    use_info = false;
+                }
+            }
             plan.solves.push(info);
             if use_info {
                 plan.chosen = 1;

@@ -37,6 +37,15 @@ pub struct PlannerSettings {
     /// the goal constraint (Algorithm 2, steps 3–5). Default `true`; the
     /// paper's hardware run used `false` (always goal-directed).
     pub information_plans: bool,
+    /// When the goal-directed solve does not converge, the information plan
+    /// (no goal) is executed instead (ALGORITHM.md §6), and it may lead
+    /// away from the goal; once the goal is out of one plan's reach, every
+    /// later goal-directed solve fails too. With `Some(d)`, such a fallback
+    /// whose hypothesis ends farther than `d` from the goal (`‖g(x¹_T)‖`,
+    /// in the goal residual's units) is replaced by the goal-directed
+    /// solve's last iterate when that ends nearer. Default `None` (always
+    /// the information plan, as is `Some(∞)`). `d > 0`.
+    pub fallback_goal_distance: Option<f64>,
     /// Per-state-component lengths `S` of the region about each sample in
     /// the cost's `Γ = 2Q + H S² Hᵀ + …` (one per component of the whole
     /// state, known part first; 0 for known components). Default `None`:
@@ -57,6 +66,7 @@ impl Default for PlannerSettings {
             transcription: Transcription::Shooting,
             weight_form: WeightForm::Log,
             information_plans: true,
+            fallback_goal_distance: None,
             region_scale: None,
             sqp: SqpSettings::default(),
         }
@@ -118,6 +128,14 @@ impl PlannerSettings {
             return Err(Error::invalid(
                 "min_relative_density",
                 format!("need 0 < ε ≤ 1, got {}", self.min_relative_density),
+            ));
+        }
+        if let Some(d) = self.fallback_goal_distance
+            && (d.is_nan() || d <= 0.0)
+        {
+            return Err(Error::invalid(
+                "fallback_goal_distance",
+                format!("need a distance > 0 (or none), got {d}"),
             ));
         }
         self.sqp.validate()
@@ -250,7 +268,14 @@ impl Default for ControllerSettings {
 impl ControllerSettings {
     /// Checks every field, naming the first bad one.
     pub fn validate(&self) -> Result<()> {
-        self.planner.validate()?;
+        // The planner's fields are named by their path from here.
+        self.planner.validate().map_err(|e| match e {
+            Error::InvalidArgument { field, reason } => Error::InvalidArgument {
+                field: format!("planner.{field}"),
+                reason,
+            },
+            other => other,
+        })?;
         if !(self.goal_radius.is_finite() && self.goal_radius > 0.0) {
             return Err(Error::invalid(
                 "goal_radius",

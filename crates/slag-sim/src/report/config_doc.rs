@@ -415,6 +415,10 @@ const DOCS: &[(&str, &str)] = &[
         "When the goal-directed plan's nominal final belief is not confident (`Θ(b̄_T) < ω`), replace it by an information-gathering plan without the goal constraint (Algorithm 2, steps 3–5). Box planner default: `false` (paper's hardware run: always goal-directed).",
     ),
     (
+        "planner.controller.planner.fallback_goal_distance",
+        "When the goal-directed solve does not converge, the information plan (no goal) is executed instead (ALGORITHM.md §6); it may lead away from the goal, and once the goal is beyond one plan's reach every later goal-directed solve fails too. A fallback whose hypothesis ends farther than this from the goal (m) is replaced by the goal-directed solve's last iterate when that ends nearer. `inf`: always the information plan. Box planner default: 0.3 m (choice, below one plan's reach of 0.475 m; measured on hard seeds 0–575: 402 / 576 against 405 / 576 without it, 10 trials won and 13 lost, and no trial runs away: hard seed 499 49.6 → 1.0 cm, seed 3 with `--no-push` 168.6 → 3.1 cm).",
+    ),
+    (
         "planner.controller.planner.region_scale",
         "Per-state-component lengths `S` of the region about each sample in the cost's `Γ = 2Q + H S² Hᵀ + …` (one per component of the whole state, known part first; 0 for known components). Box planner default: four bin widths per uncertain component, 0 for the tip (choice, measured on seeds 0–11: see `trial/config.rs`).",
     ),

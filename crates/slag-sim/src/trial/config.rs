@@ -82,6 +82,12 @@ impl Default for BoxPlannerConfig {
                     horizon: 20,
                     action_cost: 0.5,
                     information_plans: false,
+                    // Below one plan's reach (19 steps × 0.5 s × 0.05 m/s =
+                    // 0.475 m). Measured 2026-12-23 on hard seeds 0–575
+                    // against `None`: 402 / 576 against 405 (10 won, 13
+                    // lost), and no trial runs away (hard seed 499 49.6 →
+                    // 1.0 cm, seed 3 with `--no-push` 168.6 → 3.1 cm).
+                    fallback_goal_distance: Some(0.3),
                     // Four bin widths per uncertain component, none for the
                     // known tip. Measured on seeds 0–11 of each contingency
                     // (successes easy + hard): S = I 9 + 1, one bin width
