@@ -135,7 +135,7 @@ impl PlannerSettings {
         {
             return Err(Error::invalid(
                 "fallback_goal_distance",
-                format!("need a distance > 0 (or none), got {d}"),
+                format!("need a distance > 0 (∞: always the information plan), got {d}"),
             ));
         }
         self.sqp.validate()

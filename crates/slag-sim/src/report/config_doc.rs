@@ -327,7 +327,7 @@ const DOCS: &[(&str, &str)] = &[
     ),
     (
         "planner.execute_at_speed_limit",
-        "Execute each planning step's motion at up to the speed limit: a step planned at a fraction `f` of `control.max_speed_mps` moves the same displacement in `max(1, ⌈f · action_repeat⌉)` control steps (each with a scan and a filter update) instead of `action_repeat`. The path is unchanged; slow plans (the last approach, which the action cost spreads over the whole horizon) take fewer updates. `false` holds every step for its whole duration. Default `true` (choice, measured 2026-12-23: hard seeds 0–575 405 / 576 against 404 / 576 with `false`, 69 trials won and 68 lost, the median hard trial 151–159 updates against 236–253.5 per block of 144 seeds; easy seeds 0–71 72 / 72 either way, median 83.5 against 96).",
+        "Execute each planning step's motion at up to the speed limit: a step planned at a fraction `f` of `control.max_speed_mps` moves the same displacement in `max(1, ⌈f · action_repeat⌉)` control steps (each with a scan and a filter update) instead of `action_repeat`. The path is unchanged; slow plans (the last approach, which the action cost spreads over the whole horizon) take fewer updates. `false` holds every step for its whole duration. Default `true` (choice, measured 2026-12-23 before `fallback_goal_distance`: hard seeds 0–575 405 / 576 against 404 / 576 with `false`, 69 trials won and 68 lost, the median hard trial 151–159 updates against 236–253.5 per block of 144 seeds; easy seeds 0–71 72 / 72 either way, median 83.5 against 96).",
     ),
     (
         "planner.seeds",

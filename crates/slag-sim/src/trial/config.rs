@@ -38,7 +38,7 @@ pub struct BoxPlannerConfig {
     /// unchanged; a slow plan (the last approach, which the action cost
     /// spreads over the whole horizon) takes fewer updates. Default
     /// `true` (choice, measured 2026-12-23 against `false`, every step held
-    /// for its whole duration: hard seeds 0–575 405 / 576 against 404 /
+    /// for its whole duration, before `fallback_goal_distance`: hard seeds 0–575 405 / 576 against 404 /
     /// 576, 69 trials won and 68 lost, failures of 10 cm or more 40
     /// against 39, the median hard trial 151–159 updates against 236–253.5
     /// per block of 144 seeds; easy seeds 0–71 72 / 72 either way, median

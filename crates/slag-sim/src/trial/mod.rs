@@ -146,7 +146,7 @@ pub fn run_trial_observed(
     let physics = PhysicsWorld::new(scenario, &scene)?;
     let mut world = BoxWorld::new(physics, stream(1), config.planner.action_repeat);
     if config.planner.execute_at_speed_limit {
-        world = world.at_speed_limit(scenario.control.max_speed_mps);
+        world = world.at_speed_limit(scenario.control.max_speed_mps)?;
     }
 
     // Initial perception: RANSAC on the first scans fixes the frame.

@@ -7,6 +7,7 @@ use rand_chacha::ChaCha8Rng;
 use slag_core::planner::{Measurement, World};
 
 use super::guard::TargetGuard;
+use crate::error::SimError;
 use crate::geometry::BoxPose;
 use crate::world::PhysicsWorld;
 
@@ -68,10 +69,17 @@ impl BoxWorld {
     /// to `max_speed` (`‖·‖∞`, m/s): in `n = max(1, ⌈repeat ‖u‖∞ /
     /// max_speed⌉)` control steps at `u · repeat / n`, each with a scan
     /// (`n ≤ repeat` for an action within the bound). The same path in
-    /// fewer scans.
-    pub fn at_speed_limit(mut self, max_speed: f64) -> Self {
+    /// fewer scans. A `max_speed` that is not a positive number is an
+    /// error naming `control.max_speed_mps`.
+    pub fn at_speed_limit(mut self, max_speed: f64) -> Result<Self, SimError> {
+        if !(max_speed.is_finite() && max_speed > 0.0) {
+            return Err(SimError::invalid_config(
+                "control.max_speed_mps",
+                format!("need a speed > 0 to execute at, got {max_speed}"),
+            ));
+        }
         self.speed_limit = Some(max_speed);
-        self
+        Ok(self)
     }
 
     /// The control steps an action `u` takes, and the velocity held over
@@ -194,7 +202,7 @@ mod tests {
         ] {
             let u = dvector![u[0], u[1]];
             let mut held = world(&config);
-            let mut fast = world(&config).at_speed_limit(v_max);
+            let mut fast = world(&config).at_speed_limit(v_max).unwrap();
             let before = fast.known_state();
             let a = held.execute(&u).unwrap();
             let b = fast.execute(&u).unwrap();
@@ -216,6 +224,13 @@ mod tests {
                 tip = m.known.clone();
             }
             assert_eq!(fast.truth.len(), steps);
+        }
+        for bad in [0.0, -0.05, f64::NAN, f64::INFINITY] {
+            let err = world(&config).at_speed_limit(bad).err().unwrap();
+            assert!(
+                matches!(&err, SimError::InvalidConfig { field, .. } if field == "control.max_speed_mps"),
+                "{bad}: {err}"
+            );
         }
     }
 }
