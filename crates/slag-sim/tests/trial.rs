@@ -195,15 +195,18 @@ fn a_trial_that_pushed_its_target_relocalises_and_still_reaches_the_corner() {
             .rfind(|p| p.after_update < r.after_update)
             .unwrap();
         assert_eq!(stopped.end, Some(slag_core::planner::PlanEnd::Stopped));
-        // Each executed step took 1 to `action_repeat` control steps (at
-        // the speed limit, see `planner.execute_at_speed_limit`).
-        let updates = r.after_update - stopped.after_update;
-        let steps = stopped.steps_executed;
-        let repeat = config.planner.action_repeat;
-        assert!(
-            (steps..=repeat * steps).contains(&updates),
-            "{updates} updates in {steps} steps"
-        );
+        // Each executed step took `⌈repeat ‖u‖∞ / v_max⌉` control steps (at
+        // least one; see `planner.execute_at_speed_limit`), each an update.
+        let repeat = config.planner.action_repeat as f64;
+        let v_max = config.scenario.control.max_speed_mps;
+        let expected: usize = stopped.actions[..stopped.steps_executed]
+            .iter()
+            .map(|u| {
+                let f = repeat * u[0].abs().max(u[1].abs()) / v_max;
+                (f - 1e-9).ceil().clamp(1.0, repeat) as usize
+            })
+            .sum();
+        assert_eq!(stopped.after_update + expected, r.after_update);
     }
     // Each record's MAP error is its corner on the line it was made on.
     for u in &result.trace[1..] {
