@@ -7,7 +7,8 @@
 //! slag trial --contingency hard --log hard.mcap --figure hard.svg
 //! ```
 
-use std::path::PathBuf;
+use std::io::Write;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use anyhow::{Context, Result};
@@ -99,6 +100,48 @@ enum Command {
     Config,
 }
 
+/// Writes a line to standard output: an error, not a panic, when it cannot
+/// be written (a full disk); a reader that has gone away (`slag trial |
+/// head`) ends the program quietly, see [`main`].
+macro_rules! say {
+    ($($arg:tt)*) => {
+        writeln!(std::io::stdout(), $($arg)*).context("cannot write to standard output")?
+    };
+}
+
+/// Checks before a trial runs that `path` (an output file of `flag`) can be
+/// written where it names: not a directory, in a directory that exists.
+fn check_output_path(flag: &str, path: &Path) -> Result<()> {
+    if path.is_dir() {
+        anyhow::bail!("{flag} {}: is a directory", path.display());
+    }
+    let parent = path
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    if !parent.is_dir() {
+        anyhow::bail!(
+            "{flag} {}: the directory {} does not exist",
+            path.display(),
+            parent.display()
+        );
+    }
+    Ok(())
+}
+
+/// Whether a trial figure's file name asks for PNG (`.png`) rather than SVG
+/// (`.svg`); any other name is an error naming the flag.
+fn figure_is_png(path: &Path) -> Result<bool> {
+    match path.extension().and_then(|e| e.to_str()) {
+        Some(e) if e.eq_ignore_ascii_case("png") => Ok(true),
+        Some(e) if e.eq_ignore_ascii_case("svg") => Ok(false),
+        _ => anyhow::bail!(
+            "--figure {}: the name must end in .svg or .png",
+            path.display()
+        ),
+    }
+}
+
 fn load(path: Option<&PathBuf>, no_push: bool) -> Result<TrialConfig> {
     let mut config = match path {
         Some(p) => {
@@ -153,8 +196,10 @@ struct Bar(ProgressBar);
 impl Progress for Bar {
     fn trial_done(&self, summary: &TrialSummary, cached: bool) {
         let tag = if cached { " (finished earlier)" } else { "" };
-        self.0
-            .suspend(|| eprintln!("{}{tag}", summary_line(summary)));
+        // (A progress line that cannot be written is dropped.)
+        self.0.suspend(|| {
+            let _ = writeln!(std::io::stderr(), "{}{tag}", summary_line(summary));
+        });
         self.0.inc(1);
     }
 }
@@ -184,6 +229,17 @@ fn run(cli: Cli) -> Result<()> {
             figure,
         } => {
             let config = load(config.as_ref(), no_push)?;
+            // Output paths are checked before the trial runs, not after.
+            if let Some(path) = &json {
+                check_output_path("--json", path)?;
+            }
+            let figure_png = match &figure {
+                Some(path) => {
+                    check_output_path("--figure", path)?;
+                    figure_is_png(path)?
+                }
+                None => false,
+            };
             let mut live = log
                 .as_ref()
                 .map(|path| report::LiveLog::create(path, &config))
@@ -195,13 +251,16 @@ fn run(cli: Cli) -> Result<()> {
             let mut relocalisations = result.relocalisations.iter().peekable();
             for p in &result.plans {
                 while let Some(r) = relocalisations.next_if(|r| r.after_update <= p.after_update) {
-                    println!(
+                    say!(
                         "re-localised after update {:3}: the target left its line; its face refitted at ({:+.3}, {:+.3}) m, {:+.3} rad",
-                        r.after_update, r.line.origin.x, r.line.origin.y, r.line.angle_rad
+                        r.after_update,
+                        r.line.origin.x,
+                        r.line.origin.y,
+                        r.line.angle_rad
                     );
                 }
                 let h = &p.samples[0];
-                println!(
+                say!(
                     "plan {:2} after update {:3}: hypothesis s={:+.3} dx={:+.3} dy={:+.3} dθ={:+.3}, J = {:.3}, SQP {:?} in {} iterations, ended {:?} after {} steps",
                     p.index,
                     p.after_update,
@@ -216,7 +275,7 @@ fn run(cli: Cli) -> Result<()> {
                     p.steps_executed
                 );
             }
-            println!("{}", summary_line(&result.summary));
+            say!("{}", summary_line(&result.summary));
             if let Some(path) = json {
                 let text = serde_json::to_string(&result)?;
                 std::fs::write(&path, text)
@@ -224,21 +283,18 @@ fn run(cli: Cli) -> Result<()> {
             }
             if let (Some(path), Some(live)) = (log, live) {
                 live.finish(&result.summary)?;
-                println!("log: {}", path.display());
+                say!("log: {}", path.display());
             }
             if let Some(path) = figure {
                 let svg = report::trial_figure_svg(&config, &result)?;
-                let is_png = path
-                    .extension()
-                    .is_some_and(|e| e.eq_ignore_ascii_case("png"));
-                if is_png {
+                if figure_png {
                     let png = report::svg_to_png(&svg, 2.0, &path)?;
                     std::fs::write(&path, png)
                         .with_context(|| format!("cannot write {}", path.display()))?;
                 } else {
                     report::write_svg_png(&svg, &path, None)?;
                 }
-                println!("figure: {}", path.display());
+                say!("figure: {}", path.display());
             }
         }
         Command::Experiment {
@@ -274,29 +330,47 @@ fn run(cli: Cli) -> Result<()> {
             let summary = summarise(&config, &all, &out)?;
             report::write_experiment_figure(&out)?;
             for (name, c) in &summary.contingencies {
-                println!("{}", c.line(name));
+                say!("{}", c.line(name));
             }
-            println!("the paper's claims:");
+            say!("the paper's claims:");
             for claim in &summary.paper_claims {
-                println!("  {}", claim.line());
+                say!("  {}", claim.line());
             }
-            println!(
+            say!(
                 "{} trials in {:.1} s; results and figure3.svg/png in {}",
                 all.len(),
                 started.elapsed().as_secs_f64(),
                 out.display()
             );
         }
-        Command::Config => print!("{}", report::commented_toml(&TrialConfig::default())?),
+        Command::Config => {
+            let text = report::commented_toml(&TrialConfig::default())?;
+            write!(std::io::stdout(), "{text}").context("cannot write to standard output")?;
+        }
     }
-    Ok(())
+    std::io::stdout()
+        .flush()
+        .context("cannot write to standard output")
+}
+
+/// Whether `e` is a write to a pipe whose reader has gone away.
+fn is_broken_pipe(e: &anyhow::Error) -> bool {
+    e.chain().any(|cause| {
+        cause
+            .downcast_ref::<std::io::Error>()
+            .is_some_and(|io| io.kind() == std::io::ErrorKind::BrokenPipe)
+    })
 }
 
 fn main() -> ExitCode {
     match run(Cli::parse()) {
         Ok(()) => ExitCode::SUCCESS,
+        // The reader stopped reading (`slag trial | head`): nothing is
+        // wrong with the run, and there is no one left to tell.
+        Err(e) if is_broken_pipe(&e) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {e:#}");
+            // (Nowhere to report a failure to write this.)
+            let _ = writeln!(std::io::stderr(), "error: {e:#}");
             ExitCode::FAILURE
         }
     }

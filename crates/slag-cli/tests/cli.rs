@@ -68,3 +68,70 @@ fn config_errors_name_the_field_and_exit_non_zero() {
     assert!(text.contains("[scenario.laser]") && text.contains("[planner]"));
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// Output paths a trial cannot write are refused before it runs (it would
+/// otherwise run to its end and then fail), as is a figure name that is
+/// neither `.svg` nor `.png` (it used to be written as SVG whatever its
+/// name).
+#[test]
+fn unwritable_output_paths_are_refused_before_the_trial() {
+    let dir = std::env::temp_dir();
+    let missing = dir
+        .join(format!("slag-cli-missing-{}", std::process::id()))
+        .join("t.svg");
+    let cases = [
+        (vec!["--figure", "x.jpg"], ".svg or .png"),
+        (vec!["--figure", "x"], ".svg or .png"),
+        (vec!["--json", dir.to_str().unwrap()], "is a directory"),
+        (
+            vec!["--figure", missing.to_str().unwrap()],
+            "does not exist",
+        ),
+    ];
+    for (extra, message) in cases {
+        let start = std::time::Instant::now();
+        let mut args = vec!["trial", "--seed", "0"];
+        args.extend(&extra);
+        let out = slag(&args);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success(), "{extra:?}");
+        assert!(stderr.contains(message), "{extra:?}: {stderr}");
+        assert!(
+            !String::from_utf8_lossy(&out.stdout).contains("plan"),
+            "{extra:?}: the trial ran first"
+        );
+        // (Refused at once: a trial takes seconds.)
+        assert!(start.elapsed().as_secs_f64() < 60.0);
+    }
+}
+
+/// Standard output that cannot be written is an error naming it, not a
+/// panic; a reader that stops reading ends the program quietly.
+#[test]
+fn stdout_write_failures_are_errors_not_panics() {
+    use std::process::Stdio;
+    // A full device (Linux's /dev/full).
+    if let Ok(full) = std::fs::OpenOptions::new().write(true).open("/dev/full") {
+        let out = Command::new(env!("CARGO_BIN_EXE_slag"))
+            .arg("config")
+            .stdout(full)
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{stderr}");
+        assert!(stderr.contains("standard output"), "{stderr}");
+        assert!(!stderr.contains("panicked"), "{stderr}");
+    }
+    // A pipe closed by its reader before the output is written.
+    let mut child = Command::new(env!("CARGO_BIN_EXE_slag"))
+        .arg("config")
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    let out = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    assert!(!stderr.contains("panicked"), "{stderr}");
+}

@@ -1,8 +1,8 @@
 //! Times the box filter's every-cell measurement update (the grid's fast
 //! path, `log_likelihood_batch`) on the paper's 20 000-cell grid, for the
 //! same easy and hard scenes as `benches/filter_update.rs`, and prints a
-//! checksum of the log-likelihoods so that two builds can be checked to
-//! compute the same numbers.
+//! checksum of the log-likelihoods and a hash of their bits, so that two
+//! builds can be checked to compute the same numbers.
 //!
 //! Criterion (`cargo bench -p slag-sim --bench filter_update`) is the
 //! benchmark; this is for comparing two builds on a shared, noisy machine:
@@ -72,8 +72,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let median = times[times.len() / 2];
         total += median;
         let checksum: f64 = out.iter().filter(|v| v.is_finite()).sum();
+        // FNV-1a over every value's bits: equal only if every cell is.
+        let bits = out.iter().fold(0xcbf2_9ce4_8422_2325_u64, |h, v| {
+            (h ^ v.to_bits()).wrapping_mul(0x0100_0000_01b3)
+        });
         println!(
-            "{name}: median {:.3} ms over {calls} calls (checksum {checksum:.12e})",
+            "{name}: median {:.3} ms over {calls} calls (checksum {checksum:.12e}, bits {bits:016x})",
             median * 1e3
         );
     }

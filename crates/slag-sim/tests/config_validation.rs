@@ -114,6 +114,19 @@ fn validation_errors_name_the_field() {
             c.filter.ransac.iterations = 3_000_000_000
         }),
         ("easy.max_attempts", |c| c.easy.max_attempts = usize::MAX),
+        // A grid that would not fit the machine's memory (these aborted or
+        // were killed for memory before they were refused).
+        ("filter.grid", |c| c.filter.grid.s_m.bins = 100_000_000),
+        ("filter.grid", |c| {
+            c.filter.grid.s_m.bins = 1000;
+            c.filter.grid.dx_m.bins = 1000;
+            c.filter.grid.dy_m.bins = 1000;
+            c.filter.grid.dtheta_rad.bins = 1000;
+        }),
+        ("filter.grid", |c| {
+            c.filter.grid.s_m.bins = usize::MAX / 2;
+            c.filter.grid.dx_m.bins = 4;
+        }),
         ("physics.box_mass_kg.min", |c| {
             c.physics.box_mass_kg = Interval::new(-1.0, 1.0)
         }),
@@ -261,4 +274,37 @@ fn occluder_faces_at_centre_needs_the_shared_offset() {
         TrialConfig::from_toml_str("[scenario.filter.beam]\noccluder_faces_at_centre = true\n")
             .is_ok()
     );
+}
+
+/// The filter's fast path keeps a record per occluder position (distinct
+/// `s + dx` value) and ray: with incommensurate `s` and `dx` bins every
+/// pair of bins is its own position, and a grid within the cell limit can
+/// still need more records than memory holds. That is refused naming the
+/// grid; the same cells with commensurate bins are accepted.
+#[test]
+fn a_grid_whose_occluder_positions_need_too_much_memory_is_refused() {
+    use nalgebra::Point2;
+    use slag_sim::robot::{BoxTracking, FrontLine};
+    let line = FrontLine {
+        origin: Point2::new(0.0, 0.35),
+        angle_rad: 0.0,
+    };
+    let mut config = ScenarioConfig::default();
+    // 2 000 × 299 = 598 000 cells (dy and dθ one bin each, covering their
+    // ranges), within the cell limit; the bins' widths 0.24 / 2000 and
+    // 0.24 / 299 m share no multiple inside the grid, so nearly every
+    // `(s, dx)` pair is its own position: ~598 000 × 60 rays.
+    config.filter.grid.s_m.bins = 2000;
+    config.filter.grid.dx_m.bins = 299;
+    config.filter.grid.dy_m.bins = 1;
+    config.filter.grid.dtheta_rad.bins = 1;
+    assert!(config.validate().is_ok());
+    match BoxTracking::new(&config, line) {
+        Err(e) => assert_eq!(e.field(), Some("filter.grid"), "{e}"),
+        Ok(_) => panic!("~598 000 occluder positions × 60 rays were accepted"),
+    }
+    // With the dx bin ten s bins (0.24 / 200 against 0.24 / 2000 m) the
+    // positions are 2 000 + 10 × 199.
+    config.filter.grid.dx_m.bins = 200;
+    assert!(BoxTracking::new(&config, line).is_ok());
 }

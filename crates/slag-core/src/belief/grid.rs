@@ -10,6 +10,12 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result, check_len};
 
+/// The most cells a [`Grid`] may have (2²⁶ ≈ 67 million). A histogram
+/// keeps several values per cell (its centre's coordinates, the
+/// probability and its log), so a larger grid is refused as a typo rather
+/// than left to abort on allocation or exhaust the machine's memory.
+pub const MAX_GRID_CELLS: usize = 1 << 26;
+
 /// A regular grid over the box `[lower_j, upper_j]` with `bins_j` equal
 /// cells along each dimension `j`.
 ///
@@ -65,7 +71,7 @@ impl Grid {
     /// A grid with `bins[j]` cells over `[lower[j], upper[j]]` in each
     /// dimension `j`. Errors if the three vectors differ in length, are
     /// empty, a bound is not finite, `lower[j] ≥ upper[j]`, `bins[j] == 0`,
-    /// or the cell count overflows `usize`.
+    /// or the cell count exceeds [`MAX_GRID_CELLS`].
     pub fn new(lower: Vec<f64>, upper: Vec<f64>, bins: Vec<usize>) -> Result<Self> {
         let d = lower.len();
         if d == 0 {
@@ -110,6 +116,12 @@ impl Grid {
             cells = cells.checked_mul(bins[j]).ok_or_else(|| {
                 Error::invalid("grid bins", "the cell count overflows the address space")
             })?;
+        }
+        if cells > MAX_GRID_CELLS {
+            return Err(Error::invalid(
+                "grid bins",
+                format!("{cells} cells are more than the {MAX_GRID_CELLS} a grid may have"),
+            ));
         }
         // The filter keeps every cell's centre (`cells × d` values), which
         // Rust cannot allocate beyond `isize::MAX` bytes (it would panic).
@@ -328,6 +340,14 @@ mod tests {
         // A cell count that fits usize but whose centres no allocation can
         // hold, and a width beyond f64: errors, not panics later.
         let bad = Grid::new(vec![0.0; 2], vec![1.0; 2], vec![1 << 31, 1 << 31]).unwrap_err();
+        assert!(bad.to_string().contains("grid bins"), "{bad}");
+        // The largest grid allowed is accepted (nothing is allocated per
+        // cell here), one bin more is refused: an allocation that fits the
+        // address space but not the machine is a typo, not an abort.
+        let most = Grid::new(vec![0.0; 2], vec![1.0; 2], vec![MAX_GRID_CELLS / 4, 4]).unwrap();
+        assert_eq!(most.cell_count(), MAX_GRID_CELLS);
+        let bad =
+            Grid::new(vec![0.0; 2], vec![1.0; 2], vec![MAX_GRID_CELLS / 4 + 1, 4]).unwrap_err();
         assert!(bad.to_string().contains("grid bins"), "{bad}");
         let bad = Grid::new(vec![-1e308], vec![1e308], vec![2]).unwrap_err();
         assert!(bad.to_string().contains("bounds[0]"), "{bad}");

@@ -17,7 +17,7 @@ mod particle;
 mod tracking;
 mod weights;
 
-pub use grid::Grid;
+pub use grid::{Grid, MAX_GRID_CELLS};
 pub use histogram::{HistogramBelief, HistogramFilter, KL_LOG_FLOOR, PROCESS_RELATIVE_FLOOR};
 pub use particle::{ParticleBelief, ParticleFilter, ParticleFilterSettings};
 pub use tracking::{GaussianTracking, TrackingModel, Transition};

@@ -398,6 +398,12 @@ pub struct RansacConfig {
 /// The most scans the start-pose fit may average.
 pub const MAX_INITIAL_SCANS: usize = 10_000;
 
+/// The most cells the box filter's grid may have: 4 000 000, about 90 times
+/// the default grid (an update then takes of the order of a second). The
+/// filter keeps a few hundred bytes per cell, so a larger grid is refused
+/// as a typo rather than left to exhaust the machine's memory.
+pub const MAX_FILTER_CELLS: usize = 4_000_000;
+
 /// The most RANSAC hypotheses per line: a count that only costs time,
 /// bounded so that a typo is an error rather than a fit that never ends.
 pub const MAX_RANSAC_ITERATIONS: usize = 1_000_000;
@@ -536,6 +542,20 @@ impl FilterConfig {
             &with_zero(&occ.angle_rad),
             "easy.occluder.angle_rad and the hard case (0)",
         )?;
+        let cells = grid
+            .axes()
+            .iter()
+            .try_fold(1usize, |n, a| n.checked_mul(a.bins));
+        if cells.is_none_or(|n| n > MAX_FILTER_CELLS) {
+            let bins: Vec<String> = grid.axes().iter().map(|a| a.bins.to_string()).collect();
+            return Err(SimError::invalid_config(
+                "filter.grid",
+                format!(
+                    "{} bins make more than the {MAX_FILTER_CELLS} cells the filter may have",
+                    bins.join(" × ")
+                ),
+            ));
+        }
 
         let beam = &self.beam;
         check_positive("filter.beam.hit_sigma_m", self.hit_sigma_m(scenario))?;

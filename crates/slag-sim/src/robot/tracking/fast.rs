@@ -49,6 +49,10 @@ use super::offset::{Observed, OffsetMemory, OffsetPrior, OffsetSums};
 use super::scene::BoxFaces;
 use super::width::{OccluderRay, SharedWidth, WidthSteps, WidthUpdate};
 
+/// The most `(occluder position, ray)` records the fast path may keep
+/// (64 bytes each, see [`Kept`]): 2²⁴, 1 GiB.
+pub(crate) const MAX_KEPT_RECORDS: usize = 1 << 24;
+
 /// Two values of `s + dx` closer than this (m) are one occluder position.
 const SAME_U: f64 = 1e-12;
 
@@ -177,6 +181,11 @@ impl GridLayout {
         let pair = cell / (n_th * n_dy);
         let rank = self.pair_rank.get(pair)?;
         Some((l * n_dy + k) * self.pair_rank.len() + rank)
+    }
+
+    /// The number of distinct occluder positions `u = s + dx`.
+    pub fn occluder_positions(&self) -> usize {
+        self.u.len()
     }
 
     /// The number of distinct occluder configurations.

@@ -168,11 +168,24 @@ impl BoxTracking {
         let grid = Arc::new(config.filter.grid.to_grid()?);
         let layout = GridLayout::new(&grid)
             .map_err(|e| SimError::invalid_config("filter.grid", e.to_string()))?;
-        let dirs = laser
+        let dirs: Vec<_> = laser
             .angles()
             .iter()
             .map(|a| Laser::direction(*a))
             .collect();
+        let positions = layout.occluder_positions();
+        if positions.saturating_mul(dirs.len()) > fast::MAX_KEPT_RECORDS {
+            return Err(SimError::invalid_config(
+                "filter.grid",
+                format!(
+                    "its {positions} occluder positions (distinct s + dx values) × {} laser rays \
+                     need more than the {} records the filter keeps; with the dx bin a whole \
+                     number of s bins the positions are far fewer",
+                    dirs.len(),
+                    fast::MAX_KEPT_RECORDS
+                ),
+            ));
+        }
         let noise = config.filter.process_noise.to_array();
         Ok(Self {
             geometry: BeliefGeometry { line },
