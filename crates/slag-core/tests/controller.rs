@@ -389,6 +389,15 @@ fn bad_settings_name_the_field() {
             Box::new(|s| s.planner.fallback_goal_distance = Some(f64::NAN)),
             "planner.fallback_goal_distance",
         ),
+        // The solver's fields by their whole path.
+        (
+            Box::new(|s| s.planner.sqp.acceptance_ratio = 0.0),
+            "planner.sqp.acceptance_ratio",
+        ),
+        (
+            Box::new(|s| s.planner.sqp.max_iterations = 0),
+            "planner.sqp.max_iterations",
+        ),
         (Box::new(|s| s.goal_radius = -1.0), "goal_radius"),
         (Box::new(|s| s.goal_probability = 1.5), "goal_probability"),
         (Box::new(|s| s.min_information = 1.0), "min_information"),

@@ -392,10 +392,20 @@ fn an_experiment_runs_the_seeds_from_its_first_seed() {
     assert!(dir.join("trials/easy-3.json").exists());
     let past = ExperimentPlan {
         first_seed: u64::MAX,
-        ..plan
+        ..plan.clone()
     };
     let err = run_experiment(&past, &Count::default()).unwrap_err();
     assert!(err.to_string().contains("first_seed"), "{err}");
+    // The seeds may end at the last one, u64::MAX: accepted, the plan
+    // fails on the next check instead (no worker), so that no trial runs.
+    let last = ExperimentPlan {
+        first_seed: u64::MAX - 1,
+        trials: 2,
+        jobs: 0,
+        ..plan
+    };
+    let err = run_experiment(&last, &Count::default()).unwrap_err();
+    assert!(err.to_string().contains("jobs"), "{err}");
     let _ = std::fs::remove_dir_all(&dir);
 }
 

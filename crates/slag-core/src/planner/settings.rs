@@ -138,7 +138,14 @@ impl PlannerSettings {
                 format!("need a distance > 0 (∞: always the information plan), got {d}"),
             ));
         }
-        self.sqp.validate()
+        // The solver's fields are named by their path from here.
+        self.sqp.validate().map_err(|e| match e {
+            Error::InvalidArgument { field, reason } => Error::InvalidArgument {
+                field: format!("sqp.{field}"),
+                reason,
+            },
+            other => other,
+        })
     }
 }
 

@@ -122,24 +122,29 @@ pub fn run_experiment(
     progress: &dyn Progress,
 ) -> Result<Vec<TrialSummary>, SimError> {
     plan.config.validate()?;
-    if plan.jobs == 0 {
-        return Err(SimError::invalid_config("jobs", "need at least one worker"));
-    }
     if plan.trials > MAX_TRIALS {
         return Err(SimError::invalid_config(
             "trials",
             format!("at most {MAX_TRIALS} per contingency, got {}", plan.trials),
         ));
     }
-    let Some(end) = plan.first_seed.checked_add(plan.trials) else {
+    // The last seed run, `first_seed + trials − 1`, must be a seed (u64::MAX
+    // is one).
+    let Some(last) = plan.first_seed.checked_add(plan.trials.saturating_sub(1)) else {
         return Err(SimError::invalid_config(
             "first_seed",
             format!(
-                "{} + {} trials overflows the seeds",
-                plan.first_seed, plan.trials
+                "{} trials from seed {} run past the last seed, {}",
+                plan.trials,
+                plan.first_seed,
+                u64::MAX
             ),
         ));
     };
+    let seeds = (plan.first_seed..=last).take(usize::try_from(plan.trials).unwrap_or(usize::MAX));
+    if plan.jobs == 0 {
+        return Err(SimError::invalid_config("jobs", "need at least one worker"));
+    }
     let config_path = plan.out.join("config.json");
     let record = config_record::to_record(&plan.config).map_err(|e| SimError::Io {
         path: config_path.display().to_string(),
@@ -150,7 +155,7 @@ pub fn run_experiment(
     let work: Vec<(Contingency, u64)> = plan
         .contingencies
         .iter()
-        .flat_map(|&c| (plan.first_seed..end).map(move |s| (c, s)))
+        .flat_map(|&c| seeds.clone().map(move |s| (c, s)))
         .collect();
     let next = AtomicUsize::new(0);
     let results: Mutex<Vec<TrialSummary>> = Mutex::new(Vec::with_capacity(work.len()));
