@@ -202,6 +202,12 @@ impl Progress for Bar {
         });
         self.0.inc(1);
     }
+
+    fn note(&self, message: &str) {
+        self.0.suspend(|| {
+            let _ = writeln!(std::io::stderr(), "note: {message}");
+        });
+    }
 }
 
 fn progress_bar(total: u64) -> ProgressBar {

@@ -325,11 +325,15 @@ fn a_failed_goal_directed_solve_does_not_carry_the_paddle_away() {
 struct Count {
     cached: Mutex<usize>,
     ran: Mutex<usize>,
+    notes: Mutex<Vec<String>>,
 }
 impl Progress for Count {
     fn trial_done(&self, _s: &TrialSummary, cached: bool) {
         let slot = if cached { &self.cached } else { &self.ran };
         *slot.lock().unwrap() += 1;
+    }
+    fn note(&self, message: &str) {
+        self.notes.lock().unwrap().push(message.to_owned());
     }
 }
 
@@ -363,6 +367,36 @@ fn experiments_resume_and_do_not_depend_on_the_thread_count() {
         (*count.cached.lock().unwrap(), *count.ran.lock().unwrap()),
         (1, 1)
     );
+    assert!(count.notes.lock().unwrap().is_empty());
+    // A record that cannot be its trial's is not taken for it: another
+    // seed's, a success its error contradicts, a truncated file. Each is
+    // run again, with a note naming the file, and the result is the
+    // trial's own.
+    let record = base.join("one/trials/easy-0.json");
+    let text = std::fs::read_to_string(&record).unwrap();
+    let mut value: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let mut other_seed = value.clone();
+    other_seed["seed"] = 5.into();
+    let mut contradicted = value.clone();
+    contradicted["final_error_m"] = 0.03.into();
+    value["final_error_m"] = (-5.0).into();
+    for bad in [
+        other_seed.to_string(),
+        contradicted.to_string(),
+        value.to_string(),
+        text[..text.len() / 2].to_owned(),
+    ] {
+        std::fs::write(&record, &bad).unwrap();
+        let count = Count::default();
+        let again = run_experiment(&plan(1, "one"), &count).unwrap();
+        assert_eq!(strip(again), strip(one.clone()), "{bad}");
+        assert_eq!(*count.ran.lock().unwrap(), 1, "{bad}");
+        let notes = count.notes.lock().unwrap();
+        assert!(
+            notes.len() == 1 && notes[0].contains("easy-0.json"),
+            "{notes:?}"
+        );
+    }
     let _ = std::fs::remove_dir_all(&base);
 }
 

@@ -77,6 +77,10 @@ pub const MAX_TRIALS: u64 = 1_000_000;
 pub trait Progress: Sync {
     /// A trial finished (or was found finished on disk: `cached`).
     fn trial_done(&self, _summary: &TrialSummary, _cached: bool) {}
+    /// Something the user should know that does not stop the run (a
+    /// finished trial's record that cannot be used, so the trial runs
+    /// again).
+    fn note(&self, _message: &str) {}
 }
 
 /// No progress reporting.
@@ -108,6 +112,28 @@ pub fn write_json_atomic<T: Serialize>(path: &Path, value: &T) -> Result<(), Sim
 fn read_json<T: for<'de> Deserialize<'de>>(path: &Path) -> Option<T> {
     let text = std::fs::read_to_string(path).ok()?;
     serde_json::from_str(&text).ok()
+}
+
+/// The summary of `contingency` seed `seed` finished earlier at `path`:
+/// `Ok(None)` if there is none, `Err(why)` if the file is there but cannot
+/// be that trial's summary (unreadable, not a summary, or another trial's
+/// or an inconsistent one: see [`TrialSummary::inconsistency`]).
+fn finished(
+    path: &Path,
+    contingency: Contingency,
+    seed: u64,
+) -> Result<Option<TrialSummary>, String> {
+    let text = match std::fs::read_to_string(path) {
+        Ok(text) => text,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
+        Err(e) => return Err(format!("cannot be read ({e})")),
+    };
+    let summary: TrialSummary =
+        serde_json::from_str(&text).map_err(|e| format!("is not a trial summary ({e})"))?;
+    match summary.inconsistency(contingency, seed) {
+        Some(why) => Err(why),
+        None => Ok(Some(summary)),
+    }
 }
 
 /// Runs every trial of `plan` not already finished in `plan.out`, on
@@ -172,9 +198,16 @@ pub fn run_experiment(
                         return;
                     };
                     let path = trial_file(&plan.out, "trials", c, seed);
-                    let outcome = match read_json::<TrialSummary>(&path) {
-                        Some(done) => Ok((done, true)),
-                        None => run_one(plan, c, seed, &path),
+                    let outcome = match finished(&path, c, seed) {
+                        Ok(Some(done)) => Ok((done, true)),
+                        Ok(None) => run_one(plan, c, seed, &path),
+                        Err(why) => {
+                            progress.note(&format!(
+                                "{}: {why}; running {c} seed {seed} again",
+                                path.display()
+                            ));
+                            run_one(plan, c, seed, &path)
+                        }
                     };
                     match outcome {
                         Ok((summary, cached)) => {

@@ -22,7 +22,9 @@ mod target_motion;
 mod world;
 
 pub use config::BoxPlannerConfig;
-pub use result::{PlanRecord, Relocalisation, TrialResult, TrialSummary, UpdateRecord, WallTime};
+pub use result::{
+    PlanRecord, Relocalisation, SUCCESS_RADIUS_M, TrialResult, TrialSummary, UpdateRecord, WallTime,
+};
 pub use sink::{NoSink, TrialSink};
 pub use target_motion::RelocaliseConfig;
 pub use world::{BoxWorld, StepTruth};
@@ -296,7 +298,7 @@ pub fn run_trial_observed(
             contingency,
             seed,
             final_error_m,
-            success: final_error_m < 0.02,
+            success: final_error_m < SUCCESS_RADIUS_M,
             filter_updates: updates + 1,
             replans,
             pushes,

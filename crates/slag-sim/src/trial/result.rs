@@ -88,6 +88,10 @@ pub struct WallTime {
     pub total_s: f64,
 }
 
+/// A trial succeeds when its final error is below this (m): 2 cm, the
+/// paper's.
+pub const SUCCESS_RADIUS_M: f64 = 0.02;
+
 /// The summary of a trial.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct TrialSummary {
@@ -97,7 +101,7 @@ pub struct TrialSummary {
     pub seed: u64,
     /// Distance from the paddle tip to the true target corner at the end (m).
     pub final_error_m: f64,
-    /// Final error below 2 cm.
+    /// Final error below [`SUCCESS_RADIUS_M`] (2 cm).
     pub success: bool,
     /// Filter updates (scans incorporated).
     pub filter_updates: usize,
@@ -125,6 +129,43 @@ pub struct TrialSummary {
     pub goal_probability: f64,
     /// Time split.
     pub wall: WallTime,
+}
+
+impl TrialSummary {
+    /// Why this record cannot be the summary of `contingency` seed `seed`
+    /// (a file on disk, say): another trial's, a final error that is not a
+    /// distance, a success that disagrees with it, no filter update, or a
+    /// `Θ` outside `[0, 1]`. `None` if it can.
+    pub fn inconsistency(&self, contingency: Contingency, seed: u64) -> Option<String> {
+        if (self.contingency, self.seed) != (contingency, seed) {
+            return Some(format!(
+                "it holds {} seed {}, not {contingency} seed {seed}",
+                self.contingency, self.seed
+            ));
+        }
+        if !(self.final_error_m.is_finite() && self.final_error_m >= 0.0) {
+            return Some(format!(
+                "its final error {} m is not a distance",
+                self.final_error_m
+            ));
+        }
+        if self.success != (self.final_error_m < SUCCESS_RADIUS_M) {
+            return Some(format!(
+                "its success ({}) disagrees with its final error ({} m)",
+                self.success, self.final_error_m
+            ));
+        }
+        if self.filter_updates == 0 {
+            return Some("it has no filter update".into());
+        }
+        if !(0.0..=1.0).contains(&self.goal_probability) {
+            return Some(format!(
+                "its goal probability {} is not a probability",
+                self.goal_probability
+            ));
+        }
+        None
+    }
 }
 
 /// Everything a trial reports.
