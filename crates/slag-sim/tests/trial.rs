@@ -551,9 +551,21 @@ fn resuming_with_another_configuration_is_an_error() {
 
 #[test]
 fn bad_trial_configuration_names_the_field() {
-    let err = TrialConfig::from_toml_str("[planner]\naction_repeat = 0\n").unwrap_err();
+    for bad in ["0", "10001", "100000000"] {
+        let err =
+            TrialConfig::from_toml_str(&format!("[planner]\naction_repeat = {bad}\n")).unwrap_err();
+        assert!(
+            matches!(&err, SimError::InvalidConfig { field, .. } if field == "planner.action_repeat"),
+            "{bad}: {err}"
+        );
+    }
+    // The sizes and tolerances of the solver, by their whole path.
+    let err =
+        TrialConfig::from_toml_str("[planner.controller.planner.sqp]\nacceptance_ratio = 0\n")
+            .unwrap_err();
     assert!(
-        matches!(&err, SimError::InvalidConfig { field, .. } if field == "planner.action_repeat"),
+        matches!(&err, SimError::InvalidConfig { field, .. }
+            if field == "planner.controller.planner.sqp.acceptance_ratio"),
         "{err}"
     );
     let err = TrialConfig::from_toml_str("[planner.controller]\ngoal_radius = -1.0\n").unwrap_err();
@@ -613,5 +625,30 @@ fn bad_trial_configuration_names_the_field() {
     assert_eq!(
         TrialConfig::from_toml_str(&text).unwrap(),
         TrialConfig::default()
+    );
+}
+
+/// A trial stopped by the update limit ends where its last update was
+/// made: the world no longer runs the rest of the last action after it,
+/// so the final error is the distance from the last traced tip to the
+/// corner at that scan (it was measured up to four control steps of
+/// motion later, and with a long planning step far later).
+#[test]
+fn a_trial_at_the_update_limit_ends_at_its_last_update() {
+    let mut config = TrialConfig::default();
+    config.planner.controller.max_updates = 7;
+    let result = run_trial(&config, Contingency::Easy, 0).unwrap();
+    assert_eq!(
+        result.summary.termination,
+        slag_core::planner::Termination::UpdateLimit
+    );
+    assert_eq!(result.summary.filter_updates, 8, "the first scan and 7");
+    let last = result.trace.last().unwrap();
+    let corner = last.true_target.unwrap().corner;
+    let traced = ((last.tip[0] - corner.x).powi(2) + (last.tip[1] - corner.y).powi(2)).sqrt();
+    assert!(
+        (traced - result.summary.final_error_m).abs() < 1e-12,
+        "traced {traced} m, final {} m",
+        result.summary.final_error_m
     );
 }

@@ -73,6 +73,11 @@ pub struct BoxPlannerConfig {
     pub relocalise: RelocaliseConfig,
 }
 
+/// The most control steps a planning step may hold its action for (a
+/// planning step of 1 000 s at the default `control.dt_s`): more is refused
+/// as a typo.
+pub const MAX_ACTION_REPEAT: usize = 10_000;
+
 impl Default for BoxPlannerConfig {
     fn default() -> Self {
         Self {
@@ -162,10 +167,13 @@ impl BoxPlannerConfig {
                 ),
             ));
         }
-        if self.action_repeat == 0 {
+        if !(1..=MAX_ACTION_REPEAT).contains(&self.action_repeat) {
             return Err(SimError::invalid_config(
                 "planner.action_repeat",
-                "need at least 1",
+                format!(
+                    "need 1 to {MAX_ACTION_REPEAT} control steps per planning step, got {}",
+                    self.action_repeat
+                ),
             ));
         }
         let m = &self.model;

@@ -146,7 +146,9 @@ pub fn run_trial_observed(
     let scenario = &config.scenario;
     let scene = sample_scene(scenario, contingency, &mut stream(0))?;
     let physics = PhysicsWorld::new(scenario, &scene)?;
-    let mut world = BoxWorld::new(physics, stream(1), config.planner.action_repeat);
+    // (No motion past the last update the controller may make.)
+    let mut world = BoxWorld::new(physics, stream(1), config.planner.action_repeat)
+        .with_scan_budget(config.planner.controller.max_updates);
     if config.planner.execute_at_speed_limit {
         world = world.at_speed_limit(scenario.control.max_speed_mps)?;
     }

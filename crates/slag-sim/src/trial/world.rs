@@ -48,6 +48,9 @@ pub struct BoxWorld {
     /// Time spent in physics and ray casting.
     pub physics_time: Duration,
     guard: Option<TargetGuard>,
+    /// With `Some(n)`, actions take at most `n` scans in all (see
+    /// [`BoxWorld::with_scan_budget`]).
+    scans_left: Option<usize>,
 }
 
 impl BoxWorld {
@@ -62,7 +65,19 @@ impl BoxWorld {
             scans: Vec::new(),
             physics_time: Duration::ZERO,
             guard: None,
+            scans_left: None,
         }
+    }
+
+    /// Stops executing once actions have taken `n` scans: an action that
+    /// would take more runs only the control steps whose scans are left,
+    /// so the world never moves past the last measurement a controller
+    /// limited to `n` filter updates takes in (the trial's end is then
+    /// where its last update was made). An action asked for with none
+    /// left still takes one step (the `World` contract).
+    pub fn with_scan_budget(mut self, n: usize) -> Self {
+        self.scans_left = Some(n);
+        self
     }
 
     /// Executes each action's motion (`repeat` control steps at `u`) at up
@@ -141,6 +156,14 @@ impl World for BoxWorld {
     fn execute(&mut self, u: &DVector<f64>) -> slag_core::Result<Vec<Measurement>> {
         slag_core::error::check_len("box action", 2, u.len())?;
         let (steps, v) = self.steps_for(Vector2::new(u[0], u[1]));
+        let steps = match &mut self.scans_left {
+            Some(left) => {
+                let steps = steps.min(*left).max(1);
+                *left = left.saturating_sub(steps);
+                steps
+            }
+            None => steps,
+        };
         let mut out = Vec::with_capacity(steps);
         for _ in 0..steps {
             let start = Instant::now();
@@ -232,5 +255,27 @@ mod tests {
                 "{bad}: {err}"
             );
         }
+    }
+
+    /// With a scan budget, the world stops moving at the last scan it may
+    /// give: 12 scans of 5-step actions are two whole actions and two steps
+    /// of the third, which ends where those two steps take the paddle.
+    #[test]
+    fn a_scan_budget_stops_the_world_at_its_last_scan() {
+        let config = ScenarioConfig::default();
+        let u = dvector![0.0, -0.5 * config.control.max_speed_mps];
+        let mut free = world(&config);
+        let mut limited = world(&config).with_scan_budget(12);
+        let counts: Vec<usize> = (0..3)
+            .map(|_| {
+                free.execute(&u).unwrap();
+                limited.execute(&u).unwrap().len()
+            })
+            .collect();
+        assert_eq!(counts, vec![5, 5, 2]);
+        assert_eq!(limited.truth.len(), 12);
+        assert_eq!(limited.truth[..], free.truth[..12]);
+        // Asked again with none left: one step, as the trait requires.
+        assert_eq!(limited.execute(&u).unwrap().len(), 1);
     }
 }
