@@ -398,6 +398,18 @@ fn bad_settings_name_the_field() {
             Box::new(|s| s.planner.sqp.max_iterations = 0),
             "planner.sqp.max_iterations",
         ),
+        (
+            Box::new(|s| s.planner.region_scale = Some(vec![1.0, f64::NAN])),
+            "planner.region_scale[1]",
+        ),
+        // (A setting every shooting solve would fail on, refused up front.)
+        (
+            Box::new(|s| {
+                s.planner.transcription = slag_core::planner::Transcription::Shooting;
+                s.planner.sqp.hessian = slag_core::nlp::HessianApproximation::Problem;
+            }),
+            "planner.sqp.hessian",
+        ),
         (Box::new(|s| s.goal_radius = -1.0), "goal_radius"),
         (Box::new(|s| s.goal_probability = 1.5), "goal_probability"),
         (Box::new(|s| s.min_information = 1.0), "min_information"),

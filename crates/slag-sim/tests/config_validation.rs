@@ -1,5 +1,6 @@
 //! Configuration: TOML round trip, partial files, unknown keys and
 //! validation errors that name the dotted field.
+#![allow(clippy::unwrap_used)] // a failed unwrap is a failed test
 
 use slag_sim::{Interval, ScenarioConfig, SimError};
 
@@ -114,6 +115,26 @@ fn validation_errors_name_the_field() {
             c.filter.ransac.iterations = 3_000_000_000
         }),
         ("easy.max_attempts", |c| c.easy.max_attempts = usize::MAX),
+        // Values of the right type whose arithmetic overflows later (each
+        // failed in the first update or plan with an unnamed NaN).
+        ("filter.beam.outlier_weight", |c| {
+            c.filter.beam.outlier_weight = 1e-300
+        }),
+        ("filter.beam.outlier_no_return_probability", |c| {
+            c.filter.beam.outlier_no_return_probability = 1e-300
+        }),
+        ("filter.beam.hit_sigma_m", |c| {
+            c.filter.beam.hit_sigma_m = Some(1e-300)
+        }),
+        ("filter.beam.hit_sigma_m", |c| {
+            c.filter.beam.hit_sigma_m = Some(1e300)
+        }),
+        ("laser.max_range_m", |c| c.laser.max_range_m = 1e300),
+        ("laser.noise_sigma_m", |c| c.laser.noise_sigma_m = 5.0),
+        ("filter.grid.dy_m.max", |c| c.filter.grid.dy_m.max = 1e300),
+        ("filter.grid.s_m.min", |c| c.filter.grid.s_m.min = -1e300),
+        ("control.dt_s", |c| c.control.dt_s = 1e300),
+        ("control.max_speed_mps", |c| c.control.max_speed_mps = 1e300),
         // A grid that would not fit the machine's memory (these aborted or
         // were killed for memory before they were refused).
         ("filter.grid", |c| c.filter.grid.s_m.bins = 100_000_000),
@@ -307,4 +328,23 @@ fn a_grid_whose_occluder_positions_need_too_much_memory_is_refused() {
     // positions are 2 000 + 10 × 199.
     config.filter.grid.dx_m.bins = 200;
     assert!(BoxTracking::new(&config, line).is_ok());
+}
+
+/// A noise-free laser is allowed, but the filter's hit σ then defaults to
+/// 0: the error names the filter's key (which the user must set) and says
+/// where its value came from, instead of reporting a key never written.
+#[test]
+fn a_noise_free_laser_asks_for_the_filters_hit_sigma() {
+    for sigma in [0.0, 1e-300] {
+        let mut config = ScenarioConfig::default();
+        config.laser.noise_sigma_m = sigma;
+        let err = config.validate().unwrap_err();
+        assert_eq!(err.field(), Some("filter.beam.hit_sigma_m"), "{err}");
+        let text = err.to_string();
+        assert!(text.contains("laser.noise_sigma_m"), "{text}");
+        // (Small numbers in exponent form, not 300 digits.)
+        assert!(text.len() < 300, "{text}");
+        config.filter.beam.hit_sigma_m = Some(0.01);
+        assert!(config.validate().is_ok());
+    }
 }

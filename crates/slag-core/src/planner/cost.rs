@@ -113,10 +113,13 @@ impl ObservationDistance {
         self.region_scale2 = match scale {
             None => None,
             Some(scale) => {
-                if let Some(j) = scale.iter().position(|v| !(v.is_finite() && *v >= 0.0)) {
+                if let Some(j) = scale
+                    .iter()
+                    .position(|v| !((v * v).is_finite() && *v >= 0.0))
+                {
                     return Err(Error::invalid(
                         format!("region_scale[{j}]"),
-                        format!("need a finite length ≥ 0, got {}", scale[j]),
+                        format!("need a length ≥ 0 whose square is finite, got {}", scale[j]),
                     ));
                 }
                 Some(DVector::from_iterator(

@@ -3,7 +3,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
-use crate::nlp::SqpSettings;
+use crate::nlp::{HessianApproximation, SqpSettings};
 use crate::planner::{Transcription, WeightForm};
 
 /// Settings of `CreatePlan` (ALGORITHM.md §6) and the direct transcription
@@ -136,6 +136,25 @@ impl PlannerSettings {
             return Err(Error::invalid(
                 "fallback_goal_distance",
                 format!("need a distance > 0 (∞: always the information plan), got {d}"),
+            ));
+        }
+        if let Some(scale) = &self.region_scale
+            && let Some(j) = scale
+                .iter()
+                .position(|v| !((v * v).is_finite() && *v >= 0.0))
+        {
+            return Err(Error::invalid(
+                format!("region_scale[{j}]"),
+                format!("need a length ≥ 0 whose square is finite, got {}", scale[j]),
+            ));
+        }
+        if self.transcription == Transcription::Shooting
+            && self.sqp.hessian == HessianApproximation::Problem
+        {
+            return Err(Error::invalid(
+                "sqp.hessian",
+                "the shooting transcription gives no objective Hessian: use \"Auto\" or \"Bfgs\" \
+                 (or transcription = \"direct\")",
             ));
         }
         // The solver's fields are named by their path from here.

@@ -147,7 +147,9 @@ fn check_hull(
         )),
         None => Err(SimError::invalid_config(
             field,
-            "the placement region is degenerate (its boxes have no area)",
+            "its boxes' clearance from the paddle cannot be computed: their corners are not \
+             finite numbers or the region's boxes have no area (check geometry.box_width_m, \
+             geometry.box_depth_m and this region's offsets)",
         )),
     }
 }

@@ -2,7 +2,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::interval::check_positive;
+use super::interval::{check_positive, check_within};
 use crate::SimError;
 
 /// Control settings (`[control]` in TOML). The robot commands a planar
@@ -32,6 +32,18 @@ impl ControlConfig {
     /// Checks every field.
     pub fn validate(&self) -> Result<(), SimError> {
         check_positive("control.dt_s", self.dt_s)?;
-        check_positive("control.max_speed_mps", self.max_speed_mps)
+        check_within(
+            "control.dt_s",
+            self.dt_s,
+            (0.0, 10.0),
+            "a control period, at most 10 s",
+        )?;
+        check_positive("control.max_speed_mps", self.max_speed_mps)?;
+        check_within(
+            "control.max_speed_mps",
+            self.max_speed_mps,
+            (0.0, 10.0),
+            "a paddle's speed, at most 10 m/s",
+        )
     }
 }

@@ -8,7 +8,7 @@ use serde::{Deserialize, Serialize};
 use slag_core::belief::Grid;
 
 use super::interval::{
-    check_count, check_count_at_most, check_finite, check_non_negative, check_positive,
+    check_count, check_count_at_most, check_non_negative, check_positive, check_within,
 };
 use super::{Interval, ScenarioConfig, TargetPlacement};
 use crate::SimError;
@@ -39,8 +39,10 @@ impl GridAxis {
     }
 
     fn check(&self, field: &str, needed: &Interval, why: &str) -> Result<(), SimError> {
-        check_finite(&format!("{field}.min"), self.min)?;
-        check_finite(&format!("{field}.max"), self.max)?;
+        let extent = (-MAX_GRID_EXTENT, MAX_GRID_EXTENT);
+        let within = "a table top's, in m or rad";
+        check_within(&format!("{field}.min"), self.min, extent, within)?;
+        check_within(&format!("{field}.max"), self.max, extent, within)?;
         check_count(&format!("{field}.bins"), self.bins)?;
         if self.min >= self.max {
             return Err(SimError::invalid_config(
@@ -398,6 +400,17 @@ pub struct RansacConfig {
 /// The most scans the start-pose fit may average.
 pub const MAX_INITIAL_SCANS: usize = 10_000;
 
+/// The largest magnitude of a grid axis' bounds (m, or rad for `dθ`).
+pub const MAX_GRID_EXTENT: f64 = 10.0;
+
+/// The smallest hit σ (m) the filter takes: a micrometre (below it the
+/// Gaussian's `1/σ²` overflows over the grid's ranges).
+pub const MIN_HIT_SIGMA_M: f64 = 1e-6;
+
+/// The smallest outlier probabilities (`outlier_weight`,
+/// `outlier_no_return_probability`) the filter takes.
+pub const MIN_OUTLIER_PROBABILITY: f64 = 1e-12;
+
 /// The most cells the box filter's grid may have: 4 000 000, about 90 times
 /// the default grid (an update then takes of the order of a second). The
 /// filter keeps a few hundred bytes per cell, so a larger grid is refused
@@ -558,12 +571,48 @@ impl FilterConfig {
         }
 
         let beam = &self.beam;
-        check_positive("filter.beam.hit_sigma_m", self.hit_sigma_m(scenario))?;
-        check_positive("filter.beam.max_range_m", self.max_range_m(scenario))?;
+        let sigma = self.hit_sigma_m(scenario);
+        if beam.hit_sigma_m.is_none() && (sigma.is_nan() || sigma < MIN_HIT_SIGMA_M) {
+            // (The user set the laser's σ, not this one.)
+            return Err(SimError::invalid_config(
+                "filter.beam.hit_sigma_m",
+                format!(
+                    "unset, it is laser.noise_sigma_m ({sigma:e} m), and the filter needs a hit σ of at \
+                     least {MIN_HIT_SIGMA_M:e} m: set filter.beam.hit_sigma_m (for a noise-free \
+                     laser, say)"
+                ),
+            ));
+        }
+        let max_range = self.max_range_m(scenario);
+        check_positive("filter.beam.max_range_m", max_range)?;
+        check_within(
+            "filter.beam.max_range_m",
+            max_range,
+            (0.0, super::laser::MAX_RANGE_M),
+            "a table-top scanner's",
+        )?;
+        check_within(
+            "filter.beam.hit_sigma_m",
+            sigma,
+            (MIN_HIT_SIGMA_M, max_range),
+            "from a micrometre to the maximum range",
+        )?;
         check_open_unit("filter.beam.outlier_weight", beam.outlier_weight)?;
+        check_within(
+            "filter.beam.outlier_weight",
+            beam.outlier_weight,
+            (MIN_OUTLIER_PROBABILITY, 1.0),
+            "a probability the beam model's logarithms can hold",
+        )?;
         check_open_unit(
             "filter.beam.outlier_no_return_probability",
             beam.outlier_no_return_probability,
+        )?;
+        check_within(
+            "filter.beam.outlier_no_return_probability",
+            beam.outlier_no_return_probability,
+            (MIN_OUTLIER_PROBABILITY, 1.0),
+            "a probability the beam model's logarithms can hold",
         )?;
         let gamma = beam.likelihood_exponent;
         if !(gamma > 0.0 && gamma <= 1.0) {

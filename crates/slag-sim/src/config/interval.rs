@@ -142,6 +142,26 @@ pub(crate) fn check_non_negative(field: &str, value: f64) -> Result<(), SimError
     }
 }
 
+/// `lo <= value <= hi`, a quantity whose sensible range `why` explains
+/// (beyond it the models' arithmetic overflows: a typo such as `1e-300` m
+/// is a typed error, not a NaN found later).
+pub(crate) fn check_within(
+    field: &str,
+    value: f64,
+    (lo, hi): (f64, f64),
+    why: &str,
+) -> Result<(), SimError> {
+    check_finite(field, value)?;
+    if (lo..=hi).contains(&value) {
+        Ok(())
+    } else {
+        Err(SimError::invalid_config(
+            field,
+            format!("must lie in [{lo:e}, {hi:e}] ({why}), got {value:e}"),
+        ))
+    }
+}
+
 /// `value >= 1` (a count).
 pub(crate) fn check_count(field: &str, value: usize) -> Result<(), SimError> {
     if value >= 1 {

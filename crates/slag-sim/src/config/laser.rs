@@ -2,7 +2,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::interval::{check_count_at_most, check_non_negative, check_positive};
+use super::interval::{check_count_at_most, check_non_negative, check_positive, check_within};
 use crate::SimError;
 
 /// The laser scanner (`[laser]` in TOML): a planar fan of rays from a point
@@ -43,6 +43,9 @@ impl Default for LaserConfig {
 /// The most rays a fan may have (a real scanner has a few thousand).
 pub const MAX_RAYS: usize = 100_000;
 
+/// The longest maximum range (m) a laser may have.
+pub const MAX_RANGE_M: f64 = 1_000.0;
+
 impl LaserConfig {
     /// Checks every field.
     pub fn validate(&self) -> Result<(), SimError> {
@@ -55,7 +58,19 @@ impl LaserConfig {
             ));
         }
         check_positive("laser.max_range_m", self.max_range_m)?;
+        check_within(
+            "laser.max_range_m",
+            self.max_range_m,
+            (0.0, MAX_RANGE_M),
+            "a table-top scanner's",
+        )?;
         check_non_negative("laser.noise_sigma_m", self.noise_sigma_m)?;
+        check_within(
+            "laser.noise_sigma_m",
+            self.noise_sigma_m,
+            (0.0, self.max_range_m),
+            "at most the maximum range",
+        )?;
         check_non_negative("laser.mount_offset_m", self.mount_offset_m)
     }
 }

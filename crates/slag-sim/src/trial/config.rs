@@ -183,10 +183,14 @@ impl BoxPlannerConfig {
                 format!("need a length > 0, got {}", m.smoothing_m),
             ));
         }
-        if !(m.ray_noise_std_m.is_finite() && m.ray_noise_std_m > 0.0) {
+        // (Below a micrometre the noise covariance's inverse overflows.)
+        if !(m.ray_noise_std_m.is_finite() && (1e-6..=1e3).contains(&m.ray_noise_std_m)) {
             return Err(SimError::invalid_config(
                 "planner.model.ray_noise_std_m",
-                format!("need a length > 0, got {}", m.ray_noise_std_m),
+                format!(
+                    "need a length from 1e-6 to 1e3 m, got {:e}",
+                    m.ray_noise_std_m
+                ),
             ));
         }
         let p = self.target_guard_probability;
