@@ -594,8 +594,8 @@ impl FilterConfig {
         check_within(
             "filter.beam.hit_sigma_m",
             sigma,
-            (MIN_HIT_SIGMA_M, max_range),
-            "from a micrometre to the maximum range",
+            (MIN_HIT_SIGMA_M, 1.0),
+            "from a micrometre to a metre",
         )?;
         check_open_unit("filter.beam.outlier_weight", beam.outlier_weight)?;
         check_within(

@@ -68,8 +68,8 @@ impl LaserConfig {
         check_within(
             "laser.noise_sigma_m",
             self.noise_sigma_m,
-            (0.0, self.max_range_m),
-            "at most the maximum range",
+            (0.0, 1.0),
+            "at most a metre",
         )?;
         check_non_negative("laser.mount_offset_m", self.mount_offset_m)
     }
