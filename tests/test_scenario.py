@@ -379,6 +379,19 @@ def test_experiment_refuses_a_directory_of_another_configuration(tmp_path):
     assert json.loads((tmp_path / "config.json").read_text())["planner"]["controller"]["max_updates"] == 5
 
 
+def test_a_resumed_record_that_is_not_its_trials_runs_again_with_a_warning(tmp_path):
+    config = {"planner": {"controller": {"max_updates": 5}}}
+    first = slag.run_experiment(config, out=tmp_path, trials=1, contingencies=["easy"], jobs=1)
+    record = tmp_path / "trials" / "easy-0.json"
+    edited = json.loads(record.read_text())
+    edited["seed"] = 5
+    record.write_text(json.dumps(edited))
+    with pytest.warns(RuntimeWarning, match="easy-0.json"):
+        again = slag.run_experiment(config, out=tmp_path, trials=1, contingencies=["easy"], jobs=1)
+    assert [t["seed"] for t in again["trials"]] == [0]
+    assert again["trials"][0]["final_error_m"] == first["trials"][0]["final_error_m"]
+
+
 def test_progress_callback_exception_propagates(tmp_path):
     def progress(summary, cached):
         raise RuntimeError("stop here")

@@ -135,7 +135,8 @@ fn core_to_py(error: CoreError) -> PyErr {
 
 fn sim_to_py(error: SimError) -> PyErr {
     let message = error.to_string();
-    match error {
+    // (An experiment's failed trial is raised as what its trial met.)
+    match error.innermost() {
         SimError::InvalidConfig { .. } | SimError::Parse { .. } => ConfigError::new_err(message),
         SimError::Planning { .. } => SolverError::new_err(message),
         _ => SimulationError::new_err(message),

@@ -596,6 +596,20 @@ impl Progress for PyProgress {
             }
         });
     }
+
+    /// A note (a finished trial's record that cannot be used, say) is a
+    /// Python `RuntimeWarning`.
+    fn note(&self, message: &str) {
+        Python::attach(|py| {
+            let text = std::ffi::CString::new(message.replace('\0', " ")).unwrap_or_default();
+            let category = py.get_type::<pyo3::exceptions::PyRuntimeWarning>();
+            if let Err(e) = PyErr::warn(py, category.as_any(), &text, 1)
+                && let Ok(mut slot) = self.error.lock()
+            {
+                slot.get_or_insert(e);
+            }
+        });
+    }
 }
 
 /// Runs the paper's experiment: seeds `first_seed..first_seed + trials`

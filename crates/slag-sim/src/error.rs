@@ -71,6 +71,16 @@ pub enum SimError {
         /// The operating system's message.
         reason: String,
     },
+    /// One trial of an experiment failed with `error`.
+    #[error("{contingency} seed {seed}: {error}")]
+    Trial {
+        /// The trial's contingency (`easy`, `hard`).
+        contingency: String,
+        /// The trial's seed.
+        seed: u64,
+        /// What went wrong.
+        error: Box<SimError>,
+    },
 }
 
 /// A slag-core error (planning, filtering) as a [`SimError`]: a simulator
@@ -120,7 +130,16 @@ impl SimError {
     pub fn field(&self) -> Option<&str> {
         match self {
             SimError::InvalidConfig { field, .. } => Some(field),
+            SimError::Trial { error, .. } => error.field(),
             _ => None,
+        }
+    }
+
+    /// The error itself, for a [`SimError::Trial`] the one its trial met.
+    pub fn innermost(&self) -> &SimError {
+        match self {
+            SimError::Trial { error, .. } => error.innermost(),
+            other => other,
         }
     }
 }

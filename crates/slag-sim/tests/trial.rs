@@ -652,3 +652,30 @@ fn a_trial_at_the_update_limit_ends_at_its_last_update() {
         result.summary.final_error_m
     );
 }
+
+/// An experiment's failed trial says which trial it was (the error alone,
+/// "RANSAC found no front face", named no seed), and is still the error
+/// its trial met underneath.
+#[test]
+fn an_experiments_failed_trial_names_its_seed() {
+    let dir = std::env::temp_dir().join(format!("slag-exp-fail-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let mut config = TrialConfig::default();
+    // More inliers than a face gives: no trial can fit its front line.
+    config.scenario.filter.ransac.min_inliers = 60;
+    let plan = ExperimentPlan {
+        config,
+        contingencies: vec![Contingency::Hard],
+        trials: 1,
+        first_seed: 7,
+        jobs: 1,
+        out: dir.clone(),
+    };
+    let err = run_experiment(&plan, &Count::default()).unwrap_err();
+    assert!(err.to_string().starts_with("hard seed 7: "), "{err}");
+    assert!(
+        matches!(err.innermost(), SimError::InvalidScene { .. }),
+        "{err:?}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}

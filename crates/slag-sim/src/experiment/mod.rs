@@ -314,7 +314,11 @@ fn run_one(
     seed: u64,
     path: &Path,
 ) -> Result<(TrialSummary, bool), SimError> {
-    let result = run_trial(&plan.config, c, seed)?;
+    let result = run_trial(&plan.config, c, seed).map_err(|e| SimError::Trial {
+        contingency: c.to_string(),
+        seed,
+        error: Box::new(e),
+    })?;
     let trace = ErrorTrace {
         contingency: c,
         seed,
