@@ -318,7 +318,7 @@ const DOCS: &[(&str, &str)] = &[
     ),
     (
         "planner.controller",
-        "The re-planning controller. Defaults: k = 15 (paper), ω = 0.5 (paper), plans always goal-directed (paper's hardware run), the hypothesis-ratio divergence test at 0.8 (paper's hardware run), r = 0.01 m, T = 20 knots, α = 0.5, the region scale of `Γ` at four bin widths, SQP to an optimality of 1e-4 in at most 30 iterations with Clarabel's QP tolerance of 1e-8 (choices, measured: see the source).",
+        "The re-planning controller. Defaults: k = 15 (paper), ω = 0.9 (measured; the paper's 0.5), plans always goal-directed (paper's hardware run), the hypothesis-ratio divergence test at 0.8 (paper's hardware run), r = 0.01 m, T = 20 knots, α = 0.5, the region scale of `Γ` at four bin widths, SQP to an optimality of 1e-4 in at most 30 iterations with Clarabel's QP tolerance of 1e-8 (choices, measured: see the source).",
     ),
     ("planner.model", "The smooth planning models."),
     (
@@ -372,7 +372,7 @@ const DOCS: &[(&str, &str)] = &[
     ),
     (
         "planner.controller.goal_probability",
-        "Stop once `Θ(b, r, x_g) ≥ ω`. Box planner default: 0.5 (paper).",
+        "Stop once `Θ(b, r, x_g) ≥ ω`. Box planner default: 0.9 (measured 2026-12-23 on hard seeds 432–719 and 0–143 against the paper's 0.5: 347 / 432 against 320, 43 trials won and 16 lost; easy seeds 0–143 the same trials; see docs/measurements.md).",
     ),
     (
         "planner.controller.min_information",

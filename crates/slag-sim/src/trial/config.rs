@@ -15,8 +15,8 @@ use super::target_motion::RelocaliseConfig;
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct BoxPlannerConfig {
-    /// The re-planning controller. Defaults: k = 15 (paper), ω = 0.5
-    /// (paper), plans always goal-directed (paper's hardware run), the
+    /// The re-planning controller. Defaults: k = 15 (paper), ω = 0.9
+    /// (measured; the paper's 0.5), plans always goal-directed (paper's hardware run), the
     /// hypothesis-ratio divergence test at 0.8 (paper's hardware run),
     /// r = 0.01 m, T = 20 knots, α = 0.5, the region scale of `Γ` at four
     /// bin widths, SQP to an optimality of 1e-4 in at most 30 iterations with
@@ -116,7 +116,16 @@ impl Default for BoxPlannerConfig {
                     ..PlannerSettings::default()
                 },
                 goal_radius: 0.01,
-                goal_probability: 0.5,
+                // ω (the paper's 0.5). Measured on 2026-12-23 against 0.5,
+                // hard trials, on blocks of 144 seeds other than the
+                // 0–143 the other defaults were chosen on first: seeds
+                // 432–575 109 / 144 against 95 (20 won, 6 lost), 576–719
+                // 115 against 108 (13 / 6), and 0–143 123 against 117 (10
+                // / 4); failures of 10 cm or more 34 against 23 over the
+                // three; median updates 165.5–186 against 145.5–155.5.
+                // Easy seeds 0–143: the same 144 trials. The paper's seeds
+                // 0–11: hard 12 / 12 against 11 / 12 (docs/measurements.md).
+                goal_probability: 0.9,
                 // The paper's (see `GoalTest`). Measured on seeds 0–143:
                 // `EveryUpdate` gives hard 90 / 144 against 100 (failures of
                 // 10 cm or more 3 against 7, median updates 188.5 against
