@@ -372,7 +372,7 @@ const DOCS: &[(&str, &str)] = &[
     ),
     (
         "planner.controller.goal_probability",
-        "Stop once `Θ(b, r, x_g) ≥ ω`. Box planner default: 0.9 (measured 2026-12-23 on hard seeds 432–719 and 0–143 against the paper's 0.5: 347 / 432 against 320, 43 trials won and 16 lost; easy seeds 0–143 the same trials; see docs/measurements.md).",
+        "Stop once `Θ(b, r, x_g) ≥ ω`. Box planner default: 0.9 (measured 2026-12-23 on hard seeds 0–719 against the paper's 0.5, first on 432–719: 555 / 720 against 510, 66 trials won and 21 lost; easy seeds 0–143 the same trials; see docs/measurements.md).",
     ),
     (
         "planner.controller.min_information",

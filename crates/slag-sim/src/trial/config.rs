@@ -117,12 +117,14 @@ impl Default for BoxPlannerConfig {
                 },
                 goal_radius: 0.01,
                 // ω (the paper's 0.5). Measured on 2026-12-23 against 0.5,
-                // hard trials, on blocks of 144 seeds other than the
-                // 0–143 the other defaults were chosen on first: seeds
-                // 432–575 109 / 144 against 95 (20 won, 6 lost), 576–719
-                // 115 against 108 (13 / 6), and 0–143 123 against 117 (10
-                // / 4); failures of 10 cm or more 34 against 23 over the
-                // three; median updates 165.5–186 against 145.5–155.5.
+                // hard trials, first on blocks of 144 seeds other than the
+                // 0–143 the other defaults were chosen on: seeds 432–575
+                // 109 / 144 against 95 (20 won, 6 lost), 576–719 115
+                // against 108 (13 / 6), then 144–287 106 against 95 (14 /
+                // 3), 288–431 102 against 95 (9 / 2), 0–143 123 against 117
+                // (10 / 4): 555 / 720 against 510; failures of 10 cm or
+                // more 60 against 47; median updates 161–186 per block
+                // against 144–159.
                 // Easy seeds 0–143: the same 144 trials. The paper's seeds
                 // 0–11: hard 12 / 12 against 11 / 12 (docs/measurements.md).
                 goal_probability: 0.9,
