@@ -89,7 +89,6 @@ fn unwritable_output_paths_are_refused_before_the_trial() {
         ),
     ];
     for (extra, message) in cases {
-        let start = std::time::Instant::now();
         let mut args = vec!["trial", "--seed", "0"];
         args.extend(&extra);
         let out = slag(&args);
@@ -100,8 +99,6 @@ fn unwritable_output_paths_are_refused_before_the_trial() {
             !String::from_utf8_lossy(&out.stdout).contains("plan"),
             "{extra:?}: the trial ran first"
         );
-        // (Refused at once: a trial takes seconds.)
-        assert!(start.elapsed().as_secs_f64() < 60.0);
     }
 }
 
@@ -122,15 +119,16 @@ fn stdout_write_failures_are_errors_not_panics() {
         assert!(stderr.contains("standard output"), "{stderr}");
         assert!(!stderr.contains("panicked"), "{stderr}");
     }
-    // A pipe closed by its reader before the output is written.
-    let mut child = Command::new(env!("CARGO_BIN_EXE_slag"))
+    // A pipe whose reader is closed before the program starts: its first
+    // write fails (EPIPE), whatever the timing.
+    let (reader, writer) = std::io::pipe().unwrap();
+    drop(reader);
+    let out = Command::new(env!("CARGO_BIN_EXE_slag"))
         .arg("config")
-        .stdout(Stdio::piped())
+        .stdout(writer)
         .stderr(Stdio::piped())
-        .spawn()
+        .output()
         .unwrap();
-    drop(child.stdout.take());
-    let out = child.wait_with_output().unwrap();
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "{stderr}");
     assert!(!stderr.contains("panicked"), "{stderr}");

@@ -28,6 +28,21 @@ use crate::model::{
     validate_covariance,
 };
 
+/// Checks region lengths `S` (see [`ObservationDistance::with_region_scale`]):
+/// each `≥ 0` with a finite square, else an error naming `region_scale[j]`.
+pub(crate) fn check_region_scale(scale: &[f64]) -> Result<()> {
+    match scale
+        .iter()
+        .position(|v| !((v * v).is_finite() && *v >= 0.0))
+    {
+        Some(j) => Err(Error::invalid(
+            format!("region_scale[{j}]"),
+            format!("need a length ≥ 0 whose square is finite, got {}", scale[j]),
+        )),
+        None => Ok(()),
+    }
+}
+
 /// `h`, `H` and optionally `∂H/∂x_j` at one state: what `φ` and its
 /// gradient need, computed once per state and shared by every pair the
 /// state takes part in.
@@ -113,15 +128,7 @@ impl ObservationDistance {
         self.region_scale2 = match scale {
             None => None,
             Some(scale) => {
-                if let Some(j) = scale
-                    .iter()
-                    .position(|v| !((v * v).is_finite() && *v >= 0.0))
-                {
-                    return Err(Error::invalid(
-                        format!("region_scale[{j}]"),
-                        format!("need a length ≥ 0 whose square is finite, got {}", scale[j]),
-                    ));
-                }
+                check_region_scale(scale)?;
                 Some(DVector::from_iterator(
                     scale.len(),
                     scale.iter().map(|v| v * v),

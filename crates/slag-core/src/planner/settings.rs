@@ -138,15 +138,8 @@ impl PlannerSettings {
                 format!("need a distance > 0 (∞: always the information plan), got {d}"),
             ));
         }
-        if let Some(scale) = &self.region_scale
-            && let Some(j) = scale
-                .iter()
-                .position(|v| !((v * v).is_finite() && *v >= 0.0))
-        {
-            return Err(Error::invalid(
-                format!("region_scale[{j}]"),
-                format!("need a length ≥ 0 whose square is finite, got {}", scale[j]),
-            ));
+        if let Some(scale) = &self.region_scale {
+            crate::planner::cost::check_region_scale(scale)?;
         }
         if self.transcription == Transcription::Shooting
             && self.sqp.hessian == HessianApproximation::Problem
