@@ -334,7 +334,7 @@ fn run(cli: Cli) -> Result<()> {
             bar.finish_and_clear();
             let all = outcome?;
             let summary = summarise(&config, &all, &out)?;
-            report::write_experiment_figure(&out)?;
+            report::write_experiment_figure(&out, &all)?;
             for (name, c) in &summary.contingencies {
                 say!("{}", c.line(name));
             }

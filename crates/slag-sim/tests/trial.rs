@@ -5,7 +5,7 @@
 
 use std::sync::Mutex;
 
-use slag_sim::experiment::{ExperimentPlan, Progress, run_experiment};
+use slag_sim::experiment::{ExperimentPlan, Progress, read_traces, run_experiment};
 use slag_sim::report::{LiveLog, read_messages_lenient, write_trial_log};
 use slag_sim::robot::FrontLine;
 use slag_sim::trial::{
@@ -396,6 +396,60 @@ fn experiments_resume_and_do_not_depend_on_the_thread_count() {
             notes.len() == 1 && notes[0].contains("easy-0.json"),
             "{notes:?}"
         );
+    }
+    // `Θ` above 1 by rounding, as earlier versions wrote it, is a finished
+    // trial's.
+    let mut rounded: serde_json::Value = serde_json::from_str(&text).unwrap();
+    rounded["goal_probability"] = (1.0 + f64::EPSILON).into();
+    std::fs::write(&record, rounded.to_string()).unwrap();
+    let count = Count::default();
+    run_experiment(&plan(1, "one"), &count).unwrap();
+    assert_eq!(*count.ran.lock().unwrap(), 0);
+    assert!(count.notes.lock().unwrap().is_empty());
+    std::fs::write(&record, &text).unwrap();
+    // A finished trial whose error trace is lost, or is not its own (
+    // another seed's, one update short, truncated), is run again too (the
+    // figure would lack it), with a note naming the trace, which is
+    // written again as it was.
+    let trace = base.join("one/traces/easy-0.json");
+    let good = std::fs::read_to_string(&trace).unwrap();
+    let mut other_seed: serde_json::Value = serde_json::from_str(&good).unwrap();
+    other_seed["seed"] = 1.into();
+    let mut short: serde_json::Value = serde_json::from_str(&good).unwrap();
+    short["map_error_m"].as_array_mut().unwrap().pop();
+    for bad in [
+        None,
+        Some(other_seed.to_string()),
+        Some(short.to_string()),
+        Some(good[..good.len() / 2].to_owned()),
+    ] {
+        match &bad {
+            None => std::fs::remove_file(&trace).unwrap(),
+            Some(t) => std::fs::write(&trace, t).unwrap(),
+        }
+        let count = Count::default();
+        let again = run_experiment(&plan(1, "one"), &count).unwrap();
+        assert_eq!(strip(again), strip(one.clone()), "{bad:?}");
+        assert_eq!(*count.ran.lock().unwrap(), 1, "{bad:?}");
+        let notes = count.notes.lock().unwrap();
+        assert!(
+            notes.len() == 1 && notes[0].contains("traces/easy-0.json"),
+            "{notes:?}"
+        );
+        assert_eq!(std::fs::read_to_string(&trace).unwrap(), good);
+    }
+    // The figure reads the trials' own traces, and a lost one is an error
+    // naming it, not a trial left out.
+    let drawn = read_traces(&base.join("one"), &one).unwrap();
+    let ids: Vec<_> = drawn.iter().map(|t| (t.contingency, t.seed)).collect();
+    assert_eq!(ids, [(Contingency::Easy, 0), (Contingency::Easy, 1)]);
+    std::fs::remove_file(&trace).unwrap();
+    match read_traces(&base.join("one"), &one) {
+        Err(SimError::Io { path, reason }) => {
+            assert!(path.ends_with("traces/easy-0.json"), "{path}");
+            assert!(reason.contains("missing"), "{reason}");
+        }
+        other => panic!("{other:?}"),
     }
     let _ = std::fs::remove_dir_all(&base);
 }

@@ -81,7 +81,9 @@ impl<B> Plan<B> {
     }
 }
 
-/// `Θ(b, r, g)`: the belief's probability that `‖g(known, x)‖ ≤ r`.
+/// `Θ(b, r, g)`: the belief's probability that `‖g(known, x)‖ ≤ r`, in
+/// `[0, 1]` (a mass summed over cells or samples whose probabilities sum
+/// to 1 up to rounding can exceed 1 by a few ulps; it is clamped).
 pub fn goal_probability<B: Belief, G: Goal + ?Sized>(
     belief: &B,
     goal: &G,
@@ -122,7 +124,7 @@ pub fn goal_probability<B: Belief, G: Goal + ?Sized>(
     });
     match failure {
         Some(e) => Err(e),
-        None => Ok(mass),
+        None => Ok(mass.clamp(0.0, 1.0)),
     }
 }
 

@@ -32,7 +32,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::contingency::Contingency;
 use crate::error::SimError;
-use crate::trial::{TrialConfig, TrialSummary, run_trial};
+use crate::trial::{TrialConfig, TrialSummary, is_recorded_probability, run_trial};
 
 /// The localisation error and goal probability per filter update of one
 /// trial: what the paper's Figure 3(c, d) plots.
@@ -48,6 +48,50 @@ pub struct ErrorTrace {
     pub goal_probability: Vec<f64>,
     /// The final error (tip to corner, m), the figure's red ×.
     pub final_error_m: f64,
+}
+
+impl ErrorTrace {
+    /// Why this record cannot be the error trace of the trial `summary`
+    /// describes (a file on disk, say): another trial's, another final
+    /// error, not one entry per filter update, or an error that is not a
+    /// distance or a `Θ` that is not a probability. `None` if it can.
+    pub fn inconsistency(&self, summary: &TrialSummary) -> Option<String> {
+        if (self.contingency, self.seed) != (summary.contingency, summary.seed) {
+            return Some(format!(
+                "it holds {} seed {}, not {} seed {}",
+                self.contingency, self.seed, summary.contingency, summary.seed
+            ));
+        }
+        if self.final_error_m.to_bits() != summary.final_error_m.to_bits() {
+            return Some(format!(
+                "its final error {} m is not the summary's {} m",
+                self.final_error_m, summary.final_error_m
+            ));
+        }
+        let updates = summary.filter_updates;
+        if self.map_error_m.len() != updates || self.goal_probability.len() != updates {
+            return Some(format!(
+                "it has {} errors and {} goal probabilities for {updates} filter updates",
+                self.map_error_m.len(),
+                self.goal_probability.len()
+            ));
+        }
+        if let Some(e) = self
+            .map_error_m
+            .iter()
+            .find(|e| !(e.is_finite() && **e >= 0.0))
+        {
+            return Some(format!("its error {e} m is not a distance"));
+        }
+        if let Some(p) = self
+            .goal_probability
+            .iter()
+            .find(|p| !is_recorded_probability(**p))
+        {
+            return Some(format!("its goal probability {p} is not a probability"));
+        }
+        None
+    }
 }
 
 /// What to run.
@@ -109,30 +153,52 @@ pub fn write_json_atomic<T: Serialize>(path: &Path, value: &T) -> Result<(), Sim
     std::fs::rename(&tmp, path).map_err(io)
 }
 
-fn read_json<T: for<'de> Deserialize<'de>>(path: &Path) -> Option<T> {
-    let text = std::fs::read_to_string(path).ok()?;
-    serde_json::from_str(&text).ok()
-}
-
-/// The summary of `contingency` seed `seed` finished earlier at `path`:
-/// `Ok(None)` if there is none, `Err(why)` if the file is there but cannot
-/// be that trial's summary (unreadable, not a summary, or another trial's
-/// or an inconsistent one: see [`TrialSummary::inconsistency`]).
+/// The summary of `contingency` seed `seed` finished earlier in `out`:
+/// `Ok(None)` if there is none, `Err((file, why))` if a file is there but
+/// cannot be that trial's: its summary unreadable, not a summary, or
+/// another trial's or an inconsistent one (see
+/// [`TrialSummary::inconsistency`]); or its trace missing, unreadable or
+/// not the summary's (see [`ErrorTrace::inconsistency`]). A trial whose
+/// trace is lost is run again rather than left out of the figure.
 fn finished(
-    path: &Path,
+    out: &Path,
     contingency: Contingency,
     seed: u64,
-) -> Result<Option<TrialSummary>, String> {
-    let text = match std::fs::read_to_string(path) {
+) -> Result<Option<TrialSummary>, (PathBuf, String)> {
+    let path = trial_file(out, "trials", contingency, seed);
+    let text = match std::fs::read_to_string(&path) {
         Ok(text) => text,
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
-        Err(e) => return Err(format!("cannot be read ({e})")),
+        Err(e) => return Err((path, format!("cannot be read ({e})"))),
     };
-    let summary: TrialSummary =
-        serde_json::from_str(&text).map_err(|e| format!("is not a trial summary ({e})"))?;
-    match summary.inconsistency(contingency, seed) {
-        Some(why) => Err(why),
-        None => Ok(Some(summary)),
+    let summary: TrialSummary = match serde_json::from_str(&text) {
+        Ok(summary) => summary,
+        Err(e) => return Err((path, format!("is not a trial summary ({e})"))),
+    };
+    if let Some(why) = summary.inconsistency(contingency, seed) {
+        return Err((path, why));
+    }
+    read_trace(out, &summary).map(|_| Some(summary))
+}
+
+/// The error trace of the trial `summary` describes, from `out/traces`:
+/// `Err((file, why))` if it is missing, unreadable or not that trial's.
+fn read_trace(out: &Path, summary: &TrialSummary) -> Result<ErrorTrace, (PathBuf, String)> {
+    let path = trial_file(out, "traces", summary.contingency, summary.seed);
+    let text = match std::fs::read_to_string(&path) {
+        Ok(text) => text,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+            return Err((path, "is missing (the trial's error trace)".into()));
+        }
+        Err(e) => return Err((path, format!("cannot be read ({e})"))),
+    };
+    let trace: ErrorTrace = match serde_json::from_str(&text) {
+        Ok(trace) => trace,
+        Err(e) => return Err((path, format!("is not an error trace ({e})"))),
+    };
+    match trace.inconsistency(summary) {
+        Some(why) => Err((path, why)),
+        None => Ok(trace),
     }
 }
 
@@ -198,13 +264,13 @@ pub fn run_experiment(
                         return;
                     };
                     let path = trial_file(&plan.out, "trials", c, seed);
-                    let outcome = match finished(&path, c, seed) {
+                    let outcome = match finished(&plan.out, c, seed) {
                         Ok(Some(done)) => Ok((done, true)),
                         Ok(None) => run_one(plan, c, seed, &path),
-                        Err(why) => {
+                        Err((file, why)) => {
                             progress.note(&format!(
                                 "{}: {why}; running {c} seed {seed} again",
-                                path.display()
+                                file.display()
                             ));
                             run_one(plan, c, seed, &path)
                         }
@@ -332,15 +398,19 @@ fn run_one(
     Ok((result.summary, false))
 }
 
-/// Reads the error traces of finished trials from `dir` (for the figure),
-/// ordered by contingency and seed.
-pub fn read_traces(dir: &Path) -> Vec<ErrorTrace> {
-    let mut out: Vec<ErrorTrace> = std::fs::read_dir(dir.join("traces"))
-        .into_iter()
-        .flatten()
-        .flatten()
-        .filter_map(|e| read_json(&e.path()))
-        .collect();
-    out.sort_by_key(|t| (t.contingency, t.seed));
-    out
+/// Reads the error traces of the trials `trials` (summaries
+/// [`run_experiment`] returned) from `dir` (for the figure), in their
+/// order. A trace that is missing, unreadable or not its summary's is an
+/// [`SimError::Io`] naming the file: the figure draws every trial of the
+/// summary or none.
+pub fn read_traces(dir: &Path, trials: &[TrialSummary]) -> Result<Vec<ErrorTrace>, SimError> {
+    trials
+        .iter()
+        .map(|summary| {
+            read_trace(dir, summary).map_err(|(path, reason)| SimError::Io {
+                path: path.display().to_string(),
+                reason,
+            })
+        })
+        .collect()
 }

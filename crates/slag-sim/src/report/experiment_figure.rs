@@ -14,6 +14,7 @@ use super::svg::{Panel, Style, Svg, ticks};
 use crate::contingency::Contingency;
 use crate::error::SimError;
 use crate::experiment::{ErrorTrace, read_traces};
+use crate::trial::TrialSummary;
 
 /// Line colours, cycled over the trials of a panel.
 const PALETTE: [&str; 6] = [
@@ -86,11 +87,14 @@ pub fn experiment_figure_svg(traces: &[ErrorTrace]) -> String {
     svg.finish()
 }
 
-/// Reads the finished trials' error traces in the experiment directory
-/// `dir` and writes `dir/figure3.svg` and `dir/figure3.png`; returns the
-/// number of trials drawn.
-pub fn write_experiment_figure(dir: &Path) -> Result<usize, SimError> {
-    let traces = read_traces(dir);
+/// Reads the error traces of `trials` (the summaries
+/// [`crate::experiment::run_experiment`] returned) in the experiment
+/// directory `dir` and writes `dir/figure3.svg` and `dir/figure3.png`;
+/// returns the number of trials drawn. A trace that is missing or not its
+/// trial's is an error naming the file (see
+/// [`crate::experiment::read_traces`]), not a trial silently left out.
+pub fn write_experiment_figure(dir: &Path, trials: &[TrialSummary]) -> Result<usize, SimError> {
+    let traces = read_traces(dir, trials)?;
     let svg = experiment_figure_svg(&traces);
     write_svg_png(
         &svg,

@@ -22,6 +22,7 @@ mod target_motion;
 mod world;
 
 pub use config::BoxPlannerConfig;
+pub(crate) use result::is_recorded_probability;
 pub use result::{
     PlanRecord, Relocalisation, SUCCESS_RADIUS_M, TrialResult, TrialSummary, UpdateRecord, WallTime,
 };

@@ -131,6 +131,13 @@ pub struct TrialSummary {
     pub wall: WallTime,
 }
 
+/// Whether `p`, read from a record, is a probability: in `[0, 1]`, or
+/// above 1 by rounding (up to 1e-9), as earlier versions of slag could
+/// write `Θ` (a mass summed over cells; it is clamped now).
+pub(crate) fn is_recorded_probability(p: f64) -> bool {
+    (0.0..=1.0 + 1e-9).contains(&p)
+}
+
 impl TrialSummary {
     /// Why this record cannot be the summary of `contingency` seed `seed`
     /// (a file on disk, say): another trial's, a final error that is not a
@@ -158,7 +165,7 @@ impl TrialSummary {
         if self.filter_updates == 0 {
             return Some("it has no filter update".into());
         }
-        if !(0.0..=1.0).contains(&self.goal_probability) {
+        if !is_recorded_probability(self.goal_probability) {
             return Some(format!(
                 "its goal probability {} is not a probability",
                 self.goal_probability
