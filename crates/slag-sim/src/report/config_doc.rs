@@ -343,7 +343,7 @@ const DOCS: &[(&str, &str)] = &[
     ),
     (
         "planner.relocalise",
-        "Re-localisation when the target is seen off its fitted line: right of the belief's corner, where the target's face must be, rays read well beyond the line (and no face is left on it right of where they hit). The controller run then stops, the target's face is refitted where those rays hit (RANSAC refined from their line), and the filter starts again from its prior on the new line. Default: on, at most twice.",
+        "Re-localisation when the target is seen off its fitted line: right of the belief's corner, where the target's face must be, rays read well beyond the line (and no face is left on it right of where they hit), or the face near its right end has turned (`max_turn_rad`). The controller run then stops, the target's face is refitted where those rays hit (RANSAC refined from their line), and the filter starts again from its prior on the new line. Default: on, at most twice.",
     ),
     (
         "planner.relocalise.max_relocalisations",
@@ -363,7 +363,11 @@ const DOCS: &[(&str, &str)] = &[
     ),
     (
         "planner.relocalise.consecutive_scans",
-        "Scans in a row that must show the face gone, `≥ 1`. Default `3` (choice).",
+        "Scans in a row that must show the face gone (or turned), `≥ 1`. Default `3` (choice).",
+    ),
+    (
+        "planner.relocalise.max_turn_rad",
+        "The turn check: how far the target's face may turn from its line near its right end (rays crossing the line within the narrowest target's width left of the face's end, which is the target's whatever the belief) before the target counts as moved (rad, in `(0, π/2)`; `inf` turns the check off). A target pushed at its left end turns about its right corner, where the first check does not look. The slope must also exceed 2.5 of its standard errors on each scan. Default `0.15` (choice: the failed hard trials whose target moved unseen had it turned 0.22 rad in the median, the successes with a moved target 0.08; measured first on the seeds that chose no default: hard seeds 432–575 117 / 144 against 109 / 144 with `inf`, 10 trials won and 2 lost, failures of 10 cm or more 6 against 15; 576–719 123 against 115, 9 won and 1 lost).",
     ),
     ("planner.controller.planner", "Settings of plan creation."),
     (

@@ -176,6 +176,9 @@ pub fn run_trial_observed(
         scan
     };
     let first_line = fit_front_line(&scan, &laser_origin, scenario)?;
+    // The scan each run's target-motion check places the face's right end
+    // on: the averaged initial scan, then each run's first.
+    let mut motion_scan = scan.ranges.clone();
     let mut line = first_line;
     let grid = std::sync::Arc::new(scenario.filter.grid.to_grid()?);
     let steps = RefCell::new(Vec::new());
@@ -241,8 +244,15 @@ pub fn run_trial_observed(
                 max_depth_m,
             ));
         }
-        let motion = (stops < relocalise.max_relocalisations)
-            .then(|| target_motion::TargetMotion::new(line, &angles, scenario, relocalise.clone()));
+        let motion = (stops < relocalise.max_relocalisations).then(|| {
+            target_motion::TargetMotion::new(
+                line,
+                &angles,
+                scenario,
+                relocalise.clone(),
+                (&motion_scan, [known[0], known[1]]),
+            )
+        });
         recorder.begin_run(geometry, motion);
         if updates == 0 {
             recorder.record_initial(&belief, &model, known.as_slice(), &scan_now)?;
@@ -268,6 +278,7 @@ pub fn run_trial_observed(
             .last()
             .map(|r| r.scan.clone())
             .unwrap_or_default();
+        motion_scan.clone_from(&scan_now);
         if let Some(moved_to) = recorder.moved_to() {
             line = moved_to;
             recorder.relocalised(line);

@@ -22,6 +22,21 @@
 //! refitted face lie on the old line: a face still there is the target,
 //! and what moved was the occluder (the belief's corner was left of the
 //! true one).
+//!
+//! That window misses the commonest way a target moves: a belief whose
+//! corner is right of the true one has the paddle push "the occluder" at
+//! the target's left end, and the target turns about its right corner,
+//! which stays on the line. During the push the window is out of the
+//! laser's view, and afterwards the belief's corner has run right, to
+//! beyond the target. So a second check, the turn check, watches where
+//! the target's face must be whatever the belief: the narrowest target's
+//! width left of the face's right end (placed on the scan the check
+//! starts from; the occluder stands left of the target). When on
+//! `consecutive_scans` scans in a row at least `min_rays` rays cross the
+//! line there and their hits fit a line whose slope against the old one
+//! exceeds `tan(max_turn_rad)` and 2.5 of its standard errors, the target
+//! has turned; the refit starts from those hits, and is accepted as
+//! above.
 
 use nalgebra::{Point2, Vector2};
 use serde::{Deserialize, Serialize};
@@ -53,6 +68,16 @@ pub struct RelocaliseConfig {
     pub min_rays: usize,
     /// Scans in a row that must show it. Default `3` (choice).
     pub consecutive_scans: usize,
+    /// The turn check: how far the target's face near its right end may
+    /// turn from the line before the target counts as moved (rad; see the
+    /// module documentation), in `(0, π/2)`; `inf` turns the check off.
+    /// Default `0.15` (choice: the failed hard trials whose target moved
+    /// unseen had it turned 0.22 rad in the median, the successes with a
+    /// moved target 0.08; measured first on the seeds that chose no
+    /// default: hard seeds 432–575 117 / 144 against 109 / 144 with `inf`,
+    /// 10 trials won and 2 lost, failures of 10 cm or more 6 against 15;
+    /// 576–719 123 against 115, 9 won and 1 lost).
+    pub max_turn_rad: f64,
 }
 
 impl Default for RelocaliseConfig {
@@ -63,6 +88,7 @@ impl Default for RelocaliseConfig {
             fraction: 0.6,
             min_rays: 4,
             consecutive_scans: 3,
+            max_turn_rad: 0.15,
         }
     }
 }
@@ -95,6 +121,13 @@ impl RelocaliseConfig {
                 "must be at least 1",
             ));
         }
+        let turn = self.max_turn_rad;
+        if !(turn > 0.0 && (turn < std::f64::consts::FRAC_PI_2 || turn == f64::INFINITY)) {
+            return Err(SimError::invalid_config(
+                field("max_turn_rad"),
+                format!("must lie in (0, π/2), or be inf (no turn check), got {turn}"),
+            ));
+        }
         Ok(())
     }
 }
@@ -104,6 +137,12 @@ impl RelocaliseConfig {
 const WINDOW_IN_M: f64 = 0.01;
 /// Hits on the old line right of a refitted face that keep the old line.
 const OLD_LINE_HITS: usize = 2;
+
+/// The turn check's slope must exceed this many of its standard errors
+/// (from the laser's σ) on each of `consecutive_scans` scans, so that the
+/// noise of a few rays does not turn a face: 1 % of still scans pass at
+/// 2.5, three in a row 1e-6.
+const TURN_STANDARD_ERRORS: f64 = 2.5;
 
 /// The largest angle from the world `x` axis of a refitted front face
 /// (rad): beyond 60° the laser, looking along `+y`, would not see it as a
@@ -129,19 +168,47 @@ pub(crate) struct TargetMotion {
     run: usize,
     /// The last scan's hits beyond the line in the window (world).
     behind: Vec<Point2<f64>>,
+    /// Where the target's face ends on the right, along the line (m), as
+    /// the scan the check started from saw it (`None`: no hit on the line).
+    right_end: Option<f64>,
+    /// Scans in a row whose face near the right end turned.
+    turn_run: usize,
+    /// The last such scan's hits near the right end (world).
+    turned: Vec<Point2<f64>>,
+    /// The laser's noise σ (m).
+    sigma_m: f64,
 }
 
 impl TargetMotion {
+    /// The check of the target on `line`, with the laser's ray angles
+    /// `angles`; `scan`, taken with the tip at `tip`, places the right end
+    /// of the target's face (the farthest hit along the line within the
+    /// RANSAC inlier band; the occluder stands left of the target).
     pub fn new(
         line: FrontLine,
         angles: &[f64],
         scenario: &ScenarioConfig,
         config: RelocaliseConfig,
+        (scan, tip): (&[f64], [f64; 2]),
     ) -> Self {
         let mount_m = scenario.laser.mount_offset_m;
         let max_range_m = scenario.filter.max_range_m(scenario);
         let min_width_m = scenario.geometry.box_width_m.min;
+        let laser = Point2::new(tip[0], tip[1] - mount_m);
+        let band = scenario.filter.ransac.inlier_threshold_m;
+        let right_end = angles
+            .iter()
+            .zip(scan)
+            .filter(|(_, z)| **z < max_range_m)
+            .map(|(a, z)| laser + *z * Laser::direction(*a))
+            .filter(|p| ((p - line.origin).dot(&line.normal())).abs() < band)
+            .map(|p| (p - line.origin).dot(&line.along()))
+            .fold(None, |m: Option<f64>, c| Some(m.map_or(c, |m| m.max(c))));
         Self {
+            right_end,
+            turn_run: 0,
+            turned: Vec::new(),
+            sigma_m: scenario.laser.noise_sigma_m,
             scenario: scenario.clone(),
             angles: angles.to_vec(),
             moved_to: None,
@@ -191,7 +258,69 @@ impl TargetMotion {
         if self.moved_to.is_none() && self.run >= self.config.consecutive_scans {
             self.moved_to = self.refit(tip, laser, scan);
         }
+        let turned = self.turned_near_right_end(laser, scan);
+        self.turn_run = if turned { self.turn_run + 1 } else { 0 };
+        if self.moved_to.is_none() && self.turn_run >= self.config.consecutive_scans {
+            // The refit starts from the turned face's hits.
+            self.behind = std::mem::take(&mut self.turned);
+            self.moved_to = self.refit(tip, laser, scan);
+        }
         self.moved_to.is_some()
+    }
+
+    /// The turn check on one scan from `laser`: the hits whose rays cross
+    /// the line within the narrowest target's width left of the face's
+    /// right end (always the target's face, the occluder being left of
+    /// it), kept in `self.turned`; `true` when at least `min_rays` of
+    /// them fit a line (depth behind the line against position along it)
+    /// whose slope exceeds `tan(max_turn_rad)` and
+    /// [`TURN_STANDARD_ERRORS`] of its standard errors. Pushed at its left
+    /// end, a target turns about its right corner, which stays on the
+    /// line: the window the first check watches, right of the belief's
+    /// corner, is then out of view or beyond the target.
+    fn turned_near_right_end(&mut self, laser: Point2<f64>, scan: &[f64]) -> bool {
+        self.turned.clear();
+        let Some(right) = self.right_end else {
+            return false;
+        };
+        if !self.config.max_turn_rad.is_finite() {
+            return false;
+        }
+        let from_line = (laser - self.line.origin).dot(&self.e2);
+        for (d, &z) in self.dirs.iter().zip(scan) {
+            let den = d.dot(&self.e2);
+            if den <= 1e-6 || z >= self.max_range_m {
+                continue;
+            }
+            let t = -from_line / den;
+            let c = (laser + t * d - self.line.origin).dot(&self.e1);
+            if t > 0.0 && c > right - self.window_m && c < right - WINDOW_IN_M {
+                self.turned.push(laser + z * d);
+            }
+        }
+        let n = self.turned.len();
+        if n < self.config.min_rays.max(3) {
+            return false;
+        }
+        let coords: Vec<(f64, f64)> = self
+            .turned
+            .iter()
+            .map(|p| {
+                let v = p - self.line.origin;
+                (v.dot(&self.e1), v.dot(&self.e2))
+            })
+            .collect();
+        let mean_c = coords.iter().map(|c| c.0).sum::<f64>() / n as f64;
+        let mean_h = coords.iter().map(|c| c.1).sum::<f64>() / n as f64;
+        let sxx: f64 = coords.iter().map(|c| (c.0 - mean_c).powi(2)).sum();
+        let sxy: f64 = coords.iter().map(|c| (c.0 - mean_c) * (c.1 - mean_h)).sum();
+        if sxx.is_nan() || sxx <= 0.0 {
+            return false;
+        }
+        let slope = sxy / sxx;
+        let standard_error = self.sigma_m / sxx.sqrt();
+        slope.abs() > self.config.max_turn_rad.tan()
+            && slope.abs() > TURN_STANDARD_ERRORS * standard_error
     }
 
     /// The target's face where it has gone, once [`TargetMotion::observe`]
@@ -311,6 +440,15 @@ mod tests {
             origin: Point2::new(0.0, 0.35),
             angle_rad: 0.0,
         };
+        // The start: the target's face from 0 to 0.2 m on the line, seen
+        // from 30 cm in front of its middle.
+        let tip = [0.1, 0.05];
+        let start = scan(
+            Point2::new(tip[0], tip[1] - MOUNT),
+            &angles(),
+            &[(0.0, 0.2, 0.35)],
+            1.0,
+        );
         TargetMotion::new(
             line,
             &angles(),
@@ -319,6 +457,7 @@ mod tests {
                 max_relocalisations: 1,
                 ..RelocaliseConfig::default()
             },
+            (&start, tip),
         )
     }
 
@@ -372,6 +511,83 @@ mod tests {
         assert!(check.run >= 3 && check.moved_face().is_some());
     }
 
+    /// The ranges of a fan from `laser` against segments `(a, b)` (nearest
+    /// hit), `max` where none is hit.
+    fn scan_segments(
+        laser: Point2<f64>,
+        angles: &[f64],
+        segments: &[(Point2<f64>, Point2<f64>)],
+        max: f64,
+    ) -> Vec<f64> {
+        angles
+            .iter()
+            .map(|a| {
+                let d = Laser::direction(*a);
+                segments
+                    .iter()
+                    .filter_map(|(p, q)| {
+                        // laser + t d = p + u (q − p), 0 ≤ u ≤ 1, t > 0.
+                        let e = q - p;
+                        let den = d.x * (-e.y) - d.y * (-e.x);
+                        if den.abs() < 1e-12 {
+                            return None;
+                        }
+                        let w = p - laser;
+                        let t = (w.x * (-e.y) - w.y * (-e.x)) / den;
+                        let u = (d.x * w.y - d.y * w.x) / den;
+                        (t > 0.0 && (0.0..=1.0).contains(&u)).then_some(t)
+                    })
+                    .fold(max, f64::min)
+            })
+            .collect()
+    }
+
+    /// The target's face (20 cm wide, its right corner at `(0.2, 0.35)`)
+    /// turned by `turn` about that corner, its left end pushed back.
+    fn turned_face(turn: f64) -> (Point2<f64>, Point2<f64>) {
+        let right = Point2::new(0.2, 0.35);
+        (right + 0.2 * Vector2::new(-turn.cos(), turn.sin()), right)
+    }
+
+    /// Pushed at its left end, the target turns about its right corner:
+    /// with the belief's corner 10 cm right of the true one (its window
+    /// then beyond the turned face's moved part), the first check sees
+    /// nothing, and the turn check reports a 0.25 rad turn on the third
+    /// scan, with the refit on the turned face. A face turned 0.05 rad,
+    /// or on the line under the laser's noise, is never reported.
+    #[test]
+    fn a_target_turned_about_its_right_corner_is_reported() {
+        let tip = [0.05, 0.2];
+        let laser = Point2::new(tip[0], tip[1] - MOUNT);
+        let mut turned = check();
+        assert!(turned.right_end.is_some_and(|r| (r - 0.2).abs() < 0.01));
+        let z = scan_segments(laser, &angles(), &[turned_face(0.25)], 1.0);
+        assert!(!turned.observe(tip, 0.1, &z));
+        assert!(!turned.observe(tip, 0.1, &z));
+        assert!(turned.observe(tip, 0.1, &z));
+        assert_eq!(turned.run, 0, "the first check saw it");
+        let refit = turned.moved_to().unwrap();
+        assert!((refit.angle_rad + 0.25).abs() < 0.02, "{refit:?}");
+
+        let mut slight = check();
+        let z = scan_segments(laser, &angles(), &[turned_face(0.05)], 1.0);
+        for _ in 0..10 {
+            assert!(!slight.observe(tip, 0.1, &z));
+        }
+
+        let mut still = check();
+        let clean = scan_segments(laser, &angles(), &[turned_face(0.0)], 1.0);
+        let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(7);
+        let noise = rand_distr::Normal::new(0.0, 0.01).unwrap();
+        for _ in 0..500 {
+            let z: Vec<f64> = clean
+                .iter()
+                .map(|z| z + rand_distr::Distribution::sample(&noise, &mut rng))
+                .collect();
+            assert!(!still.observe(tip, 0.0, &z));
+        }
+    }
+
     #[test]
     fn bad_settings_name_the_field() {
         let bad = RelocaliseConfig {
@@ -390,5 +606,21 @@ mod tests {
             bad.validate().unwrap_err().field(),
             Some("planner.relocalise.behind_m")
         );
+        for turn in [0.0, 1.6, f64::NAN] {
+            let bad = RelocaliseConfig {
+                max_turn_rad: turn,
+                ..RelocaliseConfig::default()
+            };
+            assert_eq!(
+                bad.validate().unwrap_err().field(),
+                Some("planner.relocalise.max_turn_rad"),
+                "{turn}"
+            );
+        }
+        let off = RelocaliseConfig {
+            max_turn_rad: f64::INFINITY,
+            ..RelocaliseConfig::default()
+        };
+        assert!(off.validate().is_ok());
     }
 }
