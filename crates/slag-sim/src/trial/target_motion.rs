@@ -76,7 +76,10 @@ pub struct RelocaliseConfig {
     /// moved target 0.08; measured first on the seeds that chose no
     /// default: hard seeds 432–575 117 / 144 against 109 / 144 with `inf`,
     /// 10 trials won and 2 lost, failures of 10 cm or more 6 against 15;
-    /// 576–719 123 against 115, 9 won and 1 lost).
+    /// 576–719 123 against 115, 9 won and 1 lost; then seeds 0–431 349
+    /// against 331, 20 won and 2 lost: over 0–719 589 / 720 against 555,
+    /// failures of 10 cm or more 25 against 60; easy seeds 0–143 144 / 144
+    /// against 143 / 144; the paper's seeds the same trials).
     pub max_turn_rad: f64,
 }
 
