@@ -32,11 +32,11 @@
 //! the target's face must be whatever the belief: the narrowest target's
 //! width left of the face's right end (placed on the scan the check
 //! starts from; the occluder stands left of the target). When on
-//! `consecutive_scans` scans in a row at least `min_rays` rays cross the
-//! line there and their hits fit a line whose slope against the old one
-//! exceeds `tan(max_turn_rad)` and 2.5 of its standard errors, the target
-//! has turned; the refit starts from those hits, and is accepted as
-//! above.
+//! `consecutive_scans` scans in a row at least `min_rays` (and 3) rays
+//! cross the line there and their hits fit a line whose slope against the
+//! old one exceeds `tan(max_turn_rad)` and 2.5 of its standard errors, the
+//! target has turned; the refit starts from those hits, and is accepted
+//! as above.
 
 use nalgebra::{Point2, Vector2};
 use serde::{Deserialize, Serialize};
@@ -274,8 +274,8 @@ impl TargetMotion {
     /// The turn check on one scan from `laser`: the hits whose rays cross
     /// the line within the narrowest target's width left of the face's
     /// right end (always the target's face, the occluder being left of
-    /// it), kept in `self.turned`; `true` when at least `min_rays` of
-    /// them fit a line (depth behind the line against position along it)
+    /// it), kept in `self.turned`; `true` when at least `min_rays` (and
+    /// 3) of them fit a line (depth behind the line against position along it)
     /// whose slope exceeds `tan(max_turn_rad)` and
     /// [`TURN_STANDARD_ERRORS`] of its standard errors. Pushed at its left
     /// end, a target turns about its right corner, which stays on the
