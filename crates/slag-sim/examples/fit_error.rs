@@ -1,6 +1,6 @@
 //! Diagnostic: how far the target's front line, fitted at the start of a
 //! trial (RANSAC on `filter.ransac.initial_scans` averaged scans from the
-//! start pose, as `run_trial` does), lies from the true target face, for
+//! start pose: `slag_sim::trial::initial_fit`, as `run_trial` does), lies from the true target face, for
 //! seeds `0..N` of a contingency. The filter holds the target on that line
 //! for the whole trial, so its error is charged on every later ray (see
 //! docs/measurements.md, 2026-12-23, "the fitted line's error").
@@ -13,11 +13,7 @@
 //! the true face's distance from the fitted line at the target's corner
 //! and at its right end (m, along the line's normal).
 
-use rand::SeedableRng;
-use rand_chacha::ChaCha8Rng;
-use slag_sim::laser::Scan;
-use slag_sim::robot::{average_scans, fit_front_line};
-use slag_sim::trial::{BoxWorld, TrialConfig};
+use slag_sim::trial::{BoxWorld, TrialConfig, initial_fit, trial_stream};
 use slag_sim::{Contingency, PhysicsWorld, sample_scene};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -35,25 +31,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     };
     let scenario = &config.scenario;
     for seed in 0..n {
-        // The trial's random streams (see `run_trial`): 0 the scene, 1 the
-        // world's noise.
-        let stream = |s: u64| {
-            let mut rng = ChaCha8Rng::seed_from_u64(seed);
-            rng.set_stream(s);
-            rng
-        };
-        let scene = sample_scene(scenario, contingency, &mut stream(0))?;
+        let scene = sample_scene(scenario, contingency, &mut trial_stream(seed, 0))?;
         let physics = PhysicsWorld::new(scenario, &scene)?;
-        let mut world = BoxWorld::new(physics, stream(1), config.planner.action_repeat);
-        let laser = world.physics().laser_origin();
-        let angles = world.physics().laser().angles().to_vec();
-        let scans: Vec<Scan> = (0..scenario.filter.ransac.initial_scans)
-            .map(|_| Scan {
-                ranges: world.scan(),
-                angles: angles.clone(),
-            })
-            .collect();
-        let line = fit_front_line(&average_scans(&scans, scenario)?, &laser, scenario)?;
+        let mut world = BoxWorld::new(physics, trial_stream(seed, 1), config.planner.action_repeat);
+        let line = initial_fit(&mut world, scenario)?.line;
         let normal = line.normal();
         let corner = scene.target.corner;
         let a = scene.target.angle_rad;

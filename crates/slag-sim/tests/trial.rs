@@ -368,6 +368,16 @@ fn experiments_resume_and_do_not_depend_on_the_thread_count() {
         (1, 1)
     );
     assert!(count.notes.lock().unwrap().is_empty());
+    // Resuming runs seed 0 alone again, with one note, naming `file`, and
+    // gives the trials of the first run.
+    let runs_seed_0_again_naming = |file: &str, what: &str| {
+        let count = Count::default();
+        let again = run_experiment(&plan(1, "one"), &count).unwrap();
+        assert_eq!(strip(again), strip(one.clone()), "{what}");
+        assert_eq!(*count.ran.lock().unwrap(), 1, "{what}");
+        let notes = count.notes.lock().unwrap();
+        assert!(notes.len() == 1 && notes[0].contains(file), "{notes:?}");
+    };
     // A record that cannot be its trial's is not taken for it: another
     // seed's, a success its error contradicts, a truncated file. Each is
     // run again, with a note naming the file, and the result is the
@@ -387,15 +397,7 @@ fn experiments_resume_and_do_not_depend_on_the_thread_count() {
         text[..text.len() / 2].to_owned(),
     ] {
         std::fs::write(&record, &bad).unwrap();
-        let count = Count::default();
-        let again = run_experiment(&plan(1, "one"), &count).unwrap();
-        assert_eq!(strip(again), strip(one.clone()), "{bad}");
-        assert_eq!(*count.ran.lock().unwrap(), 1, "{bad}");
-        let notes = count.notes.lock().unwrap();
-        assert!(
-            notes.len() == 1 && notes[0].contains("easy-0.json"),
-            "{notes:?}"
-        );
+        runs_seed_0_again_naming("trials/easy-0.json", &bad);
     }
     // `Θ` above 1 by rounding, as earlier versions wrote it, is a finished
     // trial's.
@@ -427,15 +429,7 @@ fn experiments_resume_and_do_not_depend_on_the_thread_count() {
             None => std::fs::remove_file(&trace).unwrap(),
             Some(t) => std::fs::write(&trace, t).unwrap(),
         }
-        let count = Count::default();
-        let again = run_experiment(&plan(1, "one"), &count).unwrap();
-        assert_eq!(strip(again), strip(one.clone()), "{bad:?}");
-        assert_eq!(*count.ran.lock().unwrap(), 1, "{bad:?}");
-        let notes = count.notes.lock().unwrap();
-        assert!(
-            notes.len() == 1 && notes[0].contains("traces/easy-0.json"),
-            "{notes:?}"
-        );
+        runs_seed_0_again_naming("traces/easy-0.json", &format!("{bad:?}"));
         assert_eq!(std::fs::read_to_string(&trace).unwrap(), good);
     }
     // The figure reads the trials' own traces, and a lost one is an error

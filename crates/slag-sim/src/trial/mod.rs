@@ -44,7 +44,7 @@ use crate::config::ScenarioConfig;
 use crate::contingency::{Contingency, sample_scene};
 use crate::error::SimError;
 use crate::robot::{
-    BeliefGeometry, BoxSeeds, BoxTracking, PlanningModel, fit_front_line, initial_belief,
+    BeliefGeometry, BoxSeeds, BoxTracking, FrontLine, PlanningModel, fit_front_line, initial_belief,
 };
 use crate::world::PhysicsWorld;
 use record::{Recorder, TimedFilter};
@@ -115,6 +115,61 @@ fn merge(base: &mut toml::Table, patch: toml::Table) {
     }
 }
 
+/// Random stream `s` of trial `seed`: a trial draws its scene from stream
+/// 0, its world's noise from stream 1 and its planner's samples from
+/// stream 2, so that each is the same whatever the others draw.
+pub fn trial_stream(seed: u64, s: u64) -> ChaCha8Rng {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    rng.set_stream(s);
+    rng
+}
+
+/// A trial's initial perception (see [`initial_fit`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct InitialFit {
+    /// The first scan's ranges (also the filter's first update).
+    pub first: Vec<f64>,
+    /// The scans averaged for the fit (the first alone when
+    /// `filter.ransac.initial_scans` is 1).
+    pub averaged: crate::laser::Scan,
+    /// The target's front line RANSAC fits on them, the frame the belief
+    /// is expressed in.
+    pub line: FrontLine,
+}
+
+/// The initial perception [`run_trial`] does: `filter.ransac.initial_scans`
+/// scans from the start pose (the robot stands still), averaged, and the
+/// front line fitted on them.
+pub fn initial_fit(
+    world: &mut BoxWorld,
+    scenario: &ScenarioConfig,
+) -> Result<InitialFit, SimError> {
+    let first = world.scan();
+    let laser_origin = world.physics().laser_origin();
+    let scan = crate::laser::Scan {
+        ranges: first.clone(),
+        angles: world.physics().laser().angles().to_vec(),
+    };
+    let averaged = if scenario.filter.ransac.initial_scans > 1 {
+        let mut scans = vec![scan];
+        for _ in 1..scenario.filter.ransac.initial_scans {
+            scans.push(crate::laser::Scan {
+                ranges: world.scan(),
+                angles: scans[0].angles.clone(),
+            });
+        }
+        crate::robot::average_scans(&scans, scenario)?
+    } else {
+        scan
+    };
+    let line = fit_front_line(&averaged, &laser_origin, scenario)?;
+    Ok(InitialFit {
+        first,
+        averaged,
+        line,
+    })
+}
+
 /// Runs trial `seed` of `contingency`: scene, physics parameters, laser
 /// noise and the planner's sampling each from their own stream of
 /// `ChaCha8(seed)`, so the trace depends on nothing else.
@@ -139,11 +194,7 @@ pub fn run_trial_observed(
 ) -> Result<TrialResult, SimError> {
     config.validate()?;
     let started = Instant::now();
-    let stream = |s: u64| {
-        let mut rng = ChaCha8Rng::seed_from_u64(seed);
-        rng.set_stream(s);
-        rng
-    };
+    let stream = |s: u64| trial_stream(seed, s);
     let scenario = &config.scenario;
     let scene = sample_scene(scenario, contingency, &mut stream(0))?;
     let physics = PhysicsWorld::new(scenario, &scene)?;
@@ -155,27 +206,11 @@ pub fn run_trial_observed(
     }
 
     // Initial perception: RANSAC on the first scans fixes the frame.
-    let first = world.scan();
-    let laser_origin = world.physics().laser_origin();
-    let scan = crate::laser::Scan {
-        ranges: first.clone(),
-        angles: world.physics().laser().angles().to_vec(),
-    };
-    // Averaged over `filter.ransac.initial_scans` scans from the start pose
-    // (the first is also the filter's first update).
-    let scan = if scenario.filter.ransac.initial_scans > 1 {
-        let mut scans = vec![scan];
-        for _ in 1..scenario.filter.ransac.initial_scans {
-            scans.push(crate::laser::Scan {
-                ranges: world.scan(),
-                angles: scans[0].angles.clone(),
-            });
-        }
-        crate::robot::average_scans(&scans, scenario)?
-    } else {
-        scan
-    };
-    let first_line = fit_front_line(&scan, &laser_origin, scenario)?;
+    let InitialFit {
+        first,
+        averaged: scan,
+        line: first_line,
+    } = initial_fit(&mut world, scenario)?;
     // The scan each run's target-motion check places the face's right end
     // on: the averaged initial scan, then each run's first.
     let mut motion_scan = scan.ranges.clone();

@@ -238,15 +238,9 @@ impl TargetMotion {
         let mut checked = 0usize;
         self.behind.clear();
         for (d, &z) in self.dirs.iter().zip(scan) {
-            let den = d.dot(&self.e2);
-            if den <= 1e-6 {
+            let Some((t, c)) = self.crossing(laser, from_line, d) else {
                 continue;
-            }
-            let t = -from_line / den;
-            if t <= 0.0 {
-                continue;
-            }
-            let c = (laser + t * d - self.line.origin).dot(&self.e1);
+            };
             if !(c > s_ref + WINDOW_IN_M && c < s_ref + self.window_m) {
                 continue;
             }
@@ -291,13 +285,13 @@ impl TargetMotion {
         }
         let from_line = (laser - self.line.origin).dot(&self.e2);
         for (d, &z) in self.dirs.iter().zip(scan) {
-            let den = d.dot(&self.e2);
-            if den <= 1e-6 || z >= self.max_range_m {
+            if z >= self.max_range_m {
                 continue;
             }
-            let t = -from_line / den;
-            let c = (laser + t * d - self.line.origin).dot(&self.e1);
-            if t > 0.0 && c > right - self.window_m && c < right - WINDOW_IN_M {
+            if let Some((_, c)) = self.crossing(laser, from_line, d)
+                && c > right - self.window_m
+                && c < right - WINDOW_IN_M
+            {
                 self.turned.push(laser + z * d);
             }
         }
@@ -324,6 +318,19 @@ impl TargetMotion {
         let standard_error = self.sigma_m / sxx.sqrt();
         slope.abs() > self.config.max_turn_rad.tan()
             && slope.abs() > TURN_STANDARD_ERRORS * standard_error
+    }
+
+    /// Where the ray from `laser` (`from_line` in front of the line, along
+    /// its normal) along `d` crosses the line: its range `t` and the
+    /// crossing's coordinate along the line; `None` for a ray that does not
+    /// reach it.
+    fn crossing(&self, laser: Point2<f64>, from_line: f64, d: &Vector2<f64>) -> Option<(f64, f64)> {
+        let den = d.dot(&self.e2);
+        if den <= 1e-6 {
+            return None;
+        }
+        let t = -from_line / den;
+        (t > 0.0).then(|| (t, (laser + t * d - self.line.origin).dot(&self.e1)))
     }
 
     /// The target's face where it has gone, once [`TargetMotion::observe`]
