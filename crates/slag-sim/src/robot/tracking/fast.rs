@@ -726,7 +726,7 @@ struct Occluders {
     fold: bool,
     /// The offset's sums per position (when it is marginalised), and
     /// `1/σ²`.
-    sums: Vec<OffsetSums>,
+    sums: [Vec<f64>; 5],
     inv_var: f64,
     /// Per position, whether the far side meets the current ray.
     far_hit: Vec<bool>,
@@ -748,7 +748,7 @@ impl Occluders {
             foot: vec![Span::EMPTY; nu],
             need_m: vec![Span::EMPTY; n_rays],
             fold,
-            sums: vec![OffsetSums::default(); nu],
+            sums: std::array::from_fn(|_| vec![0.0; nu]),
             inv_var,
             far_hit: vec![false; nu],
         }
@@ -764,9 +764,7 @@ impl Occluders {
         self.product.iter_mut().for_each(|p| *p = 1.0);
         self.log.iter_mut().for_each(|l| *l = 0.0);
         self.foot.iter_mut().for_each(|f| *f = Span::EMPTY);
-        self.sums
-            .iter_mut()
-            .for_each(|s| *s = OffsetSums::default());
+        self.sums.iter_mut().for_each(|s| s.fill(0.0));
     }
 
     /// Evaluates both faces on ray `r` at every position and records the
@@ -918,17 +916,47 @@ impl Occluders {
             }
         }
         // The front face's share of the offset sums (range readings only).
-        if offset && !reading.no_return {
+        // Over the front face's own positions (elsewhere its coverage is 0
+        // and its range stale), without branches: a position the face does
+        // not explain adds exact zeros (its sums are never −0), so the sums
+        // are those of adding only the explained rays.
+        let front_span = spans[0].intersect(&all);
+        if offset && !reading.no_return && !front_span.is_empty() {
             let front_ray = &faces[0].rays[r];
             let (g_y, dt, inv) = (front_ray.dmu_dy, front_ray.dt, front_ray.inv);
-            let j_front = &self.j[0][start..][..len];
-            let sums = &mut self.sums[start..][..len];
-            for x in 0..len {
+            let (z, inv_var) = (reading.z, self.inv_var);
+            let (lo, n) = (front_span.lo - start, front_span.hi + 1 - front_span.lo);
+            let (fq, fmu, fb, rho) = (
+                &fq[lo..][..n],
+                &fmu[lo..][..n],
+                &fb[lo..][..n],
+                &rho[lo..][..n],
+            );
+            let j_front = &self.j[0][front_span.lo..][..n];
+            let [a_yy, a_yt, a_tt, b_y, b_t] = &mut self.sums;
+            let (a_yy, a_yt, a_tt, b_y, b_t) = (
+                &mut a_yy[front_span.lo..][..n],
+                &mut a_yt[front_span.lo..][..n],
+                &mut a_tt[front_span.lo..][..n],
+                &mut b_y[front_span.lo..][..n],
+                &mut b_t[front_span.lo..][..n],
+            );
+            for x in 0..n {
                 let term = fq[x] * fb[x];
-                if fq[x] > 0.0 && term > 0.0 {
-                    let g_t = -(fmu[x] * dt - j_front[x]) * inv;
-                    sums[x].add(term / rho[x], reading.z - fmu[x], g_y, g_t, self.inv_var);
-                }
+                let w = if fq[x] > 0.0 && term > 0.0 {
+                    term / rho[x]
+                } else {
+                    0.0
+                };
+                let g_t = -(fmu[x] * dt - j_front[x]) * inv;
+                let e = z - fmu[x];
+                // `OffsetSums::add`, term by term.
+                let s = w * inv_var;
+                a_yy[x] += s * g_y * g_y;
+                a_yt[x] += s * g_y * g_t;
+                a_tt[x] += s * g_t * g_t;
+                b_y[x] += s * e * g_y;
+                b_t[x] += s * e * g_t;
             }
         }
         if self.fold {
@@ -991,6 +1019,18 @@ impl Occluders {
             width.add_ray(r, &occluder, reading, steps);
         }
         steps.sort();
+    }
+
+    /// The offset's sums of position `m`.
+    fn sums_at(&self, m: usize) -> OffsetSums {
+        let [a_yy, a_yt, a_tt, b_y, b_t] = &self.sums;
+        OffsetSums {
+            a_yy: a_yy[m],
+            a_yt: a_yt[m],
+            a_tt: a_tt[m],
+            b_y: b_y[m],
+            b_t: b_t[m],
+        }
     }
 
     /// `ln Π_r ρ_O,r` of position `m`.
@@ -1252,7 +1292,7 @@ pub(crate) fn log_likelihoods(
                 // rays, and the interval it started from.
                 let mut last_width: Option<((u64, u64), WidthUpdate)> = None;
                 let o_ll = occ.log_likelihood(m);
-                let sums = occ.sums[m];
+                let sums = occ.sums_at(m);
                 let o_factor = match (prior, &memory) {
                     (Some(p), None) => p.ln_factor_in(&sums, flush),
                     _ => 0.0,
