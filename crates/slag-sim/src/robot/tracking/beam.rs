@@ -181,6 +181,24 @@ impl RayReading {
         self.kappa * (p - 1.0)
     }
 
+    /// [`RayReading::no_return_beta`] of every expected range in `mu`,
+    /// into `out`, answering the common case inline: a surface whose
+    /// upper tail ends well before the maximum range has exactly `−κ`.
+    pub fn no_return_betas(&self, mu: &[f64], spread: &Spread, out: &mut [f64]) {
+        let delta = spread.half_width;
+        let far = 72.0 * self.sigma * self.sigma;
+        for (b, &m) in out.iter_mut().zip(mu) {
+            // `no_return_beta`'s first test, term for term.
+            let a = self.max_range - m;
+            let t = a - delta;
+            *b = if a >= delta && t * t > far {
+                -self.kappa
+            } else {
+                self.no_return_beta(m, spread)
+            };
+        }
+    }
+
     /// `β` of a range reading from the flat top's factor `g` (1 on the top,
     /// `exp(−d²/(2σ²))` in the tails) and the density `norm`.
     #[inline]

@@ -481,9 +481,7 @@ impl OccluderFace {
             }
         }
         if reading.no_return {
-            for (b, m) in beta.iter_mut().zip(mu.iter()) {
-                *b = reading.no_return_beta(*m, &fr.spread);
-            }
+            reading.no_return_betas(mu, &fr.spread, beta);
             true
         } else if even {
             flat_top(reading, mu, fr.spread.half_width, rc, beta)
@@ -550,16 +548,29 @@ fn flat_top(reading: &RayReading, mu: &[f64], delta: f64, rc: &RayConsts, out: &
         out.iter_mut().for_each(|o| *o = 0.0);
         return false;
     }
-    let increasing = x_last >= x_first;
-    // The flat top [a, b] (empty if a > b); the tail with x < −Δ lies
-    // before it along increasing x, the tail with x > Δ after it.
-    let x_at = |k: usize| {
-        if increasing {
-            z - mu[k]
-        } else {
-            z - mu[n - 1 - k]
-        }
-    };
+    if x_last >= x_first {
+        flat_top_along::<true>(reading, mu, delta, rc, out)
+    } else {
+        flat_top_along::<false>(reading, mu, delta, rc, out)
+    }
+}
+
+/// [`flat_top`]'s terms with `x = z − μ` non-decreasing along `k`, where
+/// `k` is the position (`INCREASING`) or the position counted from the end.
+#[inline(always)]
+fn flat_top_along<const INCREASING: bool>(
+    reading: &RayReading,
+    mu: &[f64],
+    delta: f64,
+    rc: &RayConsts,
+    out: &mut [f64],
+) -> bool {
+    let n = mu.len();
+    let z = reading.z;
+    let index = |k: usize| if INCREASING { k } else { n - 1 - k };
+    let x_at = |k: usize| z - mu[index(k)];
+    // The flat top [a, b) (empty if a = b); the tail with x < −Δ lies
+    // before it, the tail with x > Δ after it.
     let mut a = 0;
     while a < n && x_at(a) < -delta {
         a += 1;
@@ -568,7 +579,6 @@ fn flat_top(reading: &RayReading, mu: &[f64], delta: f64, rc: &RayConsts, out: &
     while b > a && x_at(b - 1) > delta {
         b -= 1;
     }
-    let index = |k: usize| if increasing { k } else { n - 1 - k };
     let mut any = a < b;
     for k in a..b {
         out[index(k)] = rc.scale;
@@ -576,80 +586,35 @@ fn flat_top(reading: &RayReading, mu: &[f64], delta: f64, rc: &RayConsts, out: &
     let w = reading.inv_two_var;
     let step = rc.x_step.abs();
     // Each tail outwards from the top: y = |x| − Δ grows by `step`.
-    let lower = (0..a).rev();
-    let upper = b..n;
-    for (tail, side) in [
-        (lower.collect::<TailRange>(), -1.0),
-        (upper.collect::<TailRange>(), 1.0),
-    ] {
-        let mut g = 0.0;
-        let mut ratio = 0.0;
-        for (t, k) in tail.iter().enumerate() {
-            let y = side * x_at(k) - delta;
-            if t == 0 {
-                g = (-w * y * y).exp();
-                ratio = exp_or_zero(-w * step * (2.0 * y + step));
+    let mut tail = |k: usize, t: usize, y: f64, g: &mut f64, ratio: &mut f64| {
+        if t == 0 {
+            *g = (-w * y * y).exp();
+            *ratio = exp_or_zero(-w * step * (2.0 * y + step));
+        } else {
+            *g = if *g > TINY_GAUSS { *g * *ratio } else { 0.0 };
+            *ratio = if *ratio > TINY_GAUSS {
+                *ratio * rc.c_step
             } else {
-                g = if g > TINY_GAUSS { g * ratio } else { 0.0 };
-                ratio = if ratio > TINY_GAUSS {
-                    ratio * rc.c_step
-                } else {
-                    0.0
-                };
-            }
-            let v = if y * y > reading.cutoff {
                 0.0
-            } else {
-                rc.scale * g
             };
-            out[index(k)] = v;
-            any |= v != 0.0;
         }
+        let v = if y * y > reading.cutoff {
+            0.0
+        } else {
+            rc.scale * *g
+        };
+        out[index(k)] = v;
+        any |= v != 0.0;
+    };
+    let (mut g, mut ratio) = (0.0, 0.0);
+    for (t, k) in (0..a).rev().enumerate() {
+        tail(k, t, -x_at(k) - delta, &mut g, &mut ratio);
+    }
+    let (mut g, mut ratio) = (0.0, 0.0);
+    for (t, k) in (b..n).enumerate() {
+        tail(k, t, x_at(k) - delta, &mut g, &mut ratio);
     }
     any
-}
-
-/// An index range walked forwards or backwards (no allocation).
-#[derive(Debug, Clone, Copy)]
-struct TailRange {
-    start: usize,
-    len: usize,
-    backwards: bool,
-}
-
-impl TailRange {
-    fn iter(&self) -> impl Iterator<Item = usize> + '_ {
-        (0..self.len).map(move |t| {
-            if self.backwards {
-                self.start - t
-            } else {
-                self.start + t
-            }
-        })
-    }
-}
-
-impl FromIterator<usize> for TailRange {
-    fn from_iter<I: IntoIterator<Item = usize>>(iter: I) -> Self {
-        let mut it = iter.into_iter();
-        match (it.next(), it.next()) {
-            (None, _) => TailRange {
-                start: 0,
-                len: 0,
-                backwards: false,
-            },
-            (Some(s), None) => TailRange {
-                start: s,
-                len: 1,
-                backwards: false,
-            },
-            (Some(s), Some(t)) => TailRange {
-                start: s,
-                len: 2 + it.count(),
-                backwards: t < s,
-            },
-        }
-    }
 }
 
 /// `e^x`, 0 below `−700` (skipping libm's slow underflow path).
