@@ -10,16 +10,20 @@
 //! alternately and prints the paired ratios of their medians.
 //!
 //! ```sh
-//! cargo run --release -p slag-sim --example filter_timing -- [calls] [paper|default] [shared-width]
+//! cargo run --release -p slag-sim --example filter_timing -- [calls] [paper|default] [shared-width|FILE.toml]
 //! ```
 //!
-//! `shared-width` sets `filter.beam.shared_occluder_width`.
+//! `shared-width` sets `filter.beam.shared_occluder_width`; a `.toml` file
+//! is a configuration patch in `slag config`'s format (`[scenario.filter.beam]`
+//! and so on) applied before the grid is set, to time other settings of the
+//! model (for example `occluder_offset = "per_ray"`).
 
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use slag_core::belief::{HistogramFilter, TrackingModel};
 use slag_sim::config::FilterGridConfig;
 use slag_sim::robot::{BoxTracking, fit_front_line};
+use slag_sim::trial::TrialConfig;
 use slag_sim::{Contingency, PhysicsWorld, ScenarioConfig, sample_scene};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -31,7 +35,15 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     if calls == 0 {
         return Err("calls: need at least 1".into());
     }
-    let mut config = ScenarioConfig::default();
+    let mut config = match args.get(3) {
+        Some(file) if file.ends_with(".toml") => {
+            let text = std::fs::read_to_string(file).map_err(|e| format!("{file}: {e}"))?;
+            TrialConfig::from_toml_str(&text)
+                .map_err(|e| format!("{file}: {e}"))?
+                .scenario
+        }
+        _ => ScenarioConfig::default(),
+    };
     match args.get(2).map(String::as_str) {
         None | Some("paper") => config.filter.grid = FilterGridConfig::paper(),
         Some("default") => {}
@@ -39,8 +51,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     }
     match args.get(3).map(String::as_str) {
         None => {}
+        Some(file) if file.ends_with(".toml") => {}
         Some("shared-width") => config.filter.beam.shared_occluder_width = true,
-        Some(other) => return Err(format!("option `{other}`: shared-width or nothing").into()),
+        Some(other) => {
+            return Err(format!("option `{other}`: shared-width, a .toml file or nothing").into());
+        }
     }
     let mut total = 0.0;
     for (name, contingency) in [("easy", Contingency::Easy), ("hard", Contingency::Hard)] {
