@@ -4,16 +4,19 @@
 # builds the `filter_timing` example (crates/slag-sim/examples) in release at
 # BASE (in a git worktree with its own target directory) and in this checkout,
 # checks that both print the same checksums (the same numbers computed), then
-# runs the two alternately ROUNDS times (default 8) and prints each build's
-# medians and the median of the paired ratios (this checkout / BASE). On a
-# shared machine whose speed drifts, the paired ratio is the number to quote.
+# runs the two alternately ROUNDS times (default 30) of CALLS calls each
+# (default 100) and prints each build's medians and the median of the paired
+# ratios (this checkout / BASE). On a shared machine whose speed drifts, the
+# paired ratio is the number to quote; many short rounds beat a few long ones
+# (2026-12-24: 8 and 10 rounds of 200 calls put two changes at 0.92 and 0.97,
+# where 30 rounds of 100 put them at 0.97 together).
 # A BASE from before the example was added gets this checkout's copy of it
 # (it builds on revisions whose public API it uses, 2026-12-20 and later).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 base=${1:?usage: scripts/speed_ratio.sh BASE [ROUNDS] [CALLS]}
-rounds=${2:-8}
-calls=${3:-300}
+rounds=${2:-30}
+calls=${3:-100}
 work=$(mktemp -d)
 trap 'git worktree remove --force "$work/base" >/dev/null 2>&1 || true; rm -rf "$work"' EXIT
 
