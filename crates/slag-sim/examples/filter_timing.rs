@@ -35,27 +35,25 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     if calls == 0 {
         return Err("calls: need at least 1".into());
     }
-    let mut config = match args.get(3) {
+    let (mut config, shared_width) = match args.get(3).map(String::as_str) {
+        None => (ScenarioConfig::default(), false),
+        Some("shared-width") => (ScenarioConfig::default(), true),
         Some(file) if file.ends_with(".toml") => {
             let text = std::fs::read_to_string(file).map_err(|e| format!("{file}: {e}"))?;
-            TrialConfig::from_toml_str(&text)
-                .map_err(|e| format!("{file}: {e}"))?
-                .scenario
+            let patched = TrialConfig::from_toml_str(&text).map_err(|e| format!("{file}: {e}"))?;
+            (patched.scenario, false)
         }
-        _ => ScenarioConfig::default(),
+        Some(other) => {
+            return Err(format!("option `{other}`: shared-width, a .toml file or nothing").into());
+        }
     };
     match args.get(2).map(String::as_str) {
         None | Some("paper") => config.filter.grid = FilterGridConfig::paper(),
         Some("default") => {}
         Some(other) => return Err(format!("grid `{other}`: paper or default").into()),
     }
-    match args.get(3).map(String::as_str) {
-        None => {}
-        Some(file) if file.ends_with(".toml") => {}
-        Some("shared-width") => config.filter.beam.shared_occluder_width = true,
-        Some(other) => {
-            return Err(format!("option `{other}`: shared-width, a .toml file or nothing").into());
-        }
+    if shared_width {
+        config.filter.beam.shared_occluder_width = true;
     }
     let mut total = 0.0;
     for (name, contingency) in [("easy", Contingency::Easy), ("hard", Contingency::Hard)] {

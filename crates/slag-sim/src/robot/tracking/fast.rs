@@ -914,14 +914,13 @@ impl Occluders {
                     0.0
                 };
                 let g_t = -(fmu[x] * dt - j_front[x]) * inv;
-                let e = z - fmu[x];
-                // `OffsetSums::add`, term by term.
-                let s = w * inv_var;
-                a_yy[x] += s * g_y * g_y;
-                a_yt[x] += s * g_y * g_t;
-                a_tt[x] += s * g_t * g_t;
-                b_y[x] += s * e * g_y;
-                b_t[x] += s * e * g_t;
+                let [t_yy, t_yt, t_tt, t_y, t_t] =
+                    OffsetSums::terms(w, z - fmu[x], g_y, g_t, inv_var);
+                a_yy[x] += t_yy;
+                a_yt[x] += t_yt;
+                a_tt[x] += t_tt;
+                b_y[x] += t_y;
+                b_t[x] += t_t;
             }
         }
         if self.fold {

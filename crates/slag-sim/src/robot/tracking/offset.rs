@@ -86,12 +86,26 @@ impl OffsetSums {
     /// derivatives `g_y`, `g_θ`, scaled by `inv_var = 1/σ²`.
     #[inline(always)]
     pub fn add(&mut self, w: f64, e: f64, g_y: f64, g_t: f64, inv_var: f64) {
+        let [a_yy, a_yt, a_tt, b_y, b_t] = Self::terms(w, e, g_y, g_t, inv_var);
+        self.a_yy += a_yy;
+        self.a_yt += a_yt;
+        self.a_tt += a_tt;
+        self.b_y += b_y;
+        self.b_t += b_t;
+    }
+
+    /// What [`OffsetSums::add`] adds to `A_yy, A_yθ, A_θθ, B_y, B_θ` (also
+    /// for sums kept as arrays, as the fast path keeps them).
+    #[inline(always)]
+    pub fn terms(w: f64, e: f64, g_y: f64, g_t: f64, inv_var: f64) -> [f64; 5] {
         let s = w * inv_var;
-        self.a_yy += s * g_y * g_y;
-        self.a_yt += s * g_y * g_t;
-        self.a_tt += s * g_t * g_t;
-        self.b_y += s * e * g_y;
-        self.b_t += s * e * g_t;
+        [
+            s * g_y * g_y,
+            s * g_y * g_t,
+            s * g_t * g_t,
+            s * e * g_y,
+            s * e * g_t,
+        ]
     }
 
     /// Whether `self` and `other` are equal bit for bit.
