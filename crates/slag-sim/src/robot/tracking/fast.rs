@@ -888,7 +888,7 @@ impl Occluders {
         let front_span = spans[0].intersect(&all);
         if offset && !reading.no_return && !front_span.is_empty() {
             let front_ray = &faces[0].rays[r];
-            let (g_y, dt, inv) = (front_ray.dmu_dy, front_ray.dt, front_ray.inv);
+            let g_y = front_ray.dmu_dy;
             let (z, inv_var) = (reading.z, self.inv_var);
             let (lo, n) = (front_span.lo - start, front_span.hi + 1 - front_span.lo);
             let (fq, fmu, fb, rho) = (
@@ -913,7 +913,7 @@ impl Occluders {
                 } else {
                     0.0
                 };
-                let g_t = -(fmu[x] * dt - j_front[x]) * inv;
+                let g_t = front_ray.dmu_dtheta(fmu[x], j_front[x]);
                 let [t_yy, t_yt, t_tt, t_y, t_t] =
                     OffsetSums::terms(w, z - fmu[x], g_y, g_t, inv_var);
                 a_yy[x] += t_yy;
