@@ -34,7 +34,7 @@ fn bench(c: &mut Criterion) {
         .expect("first update");
     let model = PlanningModel::new(
         scenario,
-        BeliefGeometry { line },
+        BeliefGeometry::new(line),
         config.planner.action_repeat,
         config.planner.model.clone(),
     );

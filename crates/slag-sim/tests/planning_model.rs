@@ -14,7 +14,7 @@ use slag_sim::{BoxPose, BoxSize, ScenarioConfig};
 fn model(line: FrontLine, smoothing_m: f64) -> PlanningModel {
     let c = ScenarioConfig::default();
     PlanningModel {
-        geometry: BeliefGeometry { line },
+        geometry: BeliefGeometry::new(line),
         step_s: 0.1,
         max_speed_mps: c.control.max_speed_mps,
         laser_offset_m: c.laser.mount_offset_m,
@@ -48,7 +48,7 @@ fn forward_ray_matches_exact_geometry_on_both_faces() {
     {
         let target = BoxPose::target(Point2::new(0.02, 0.36), target_angle);
         let line = true_line(&target);
-        let geometry = BeliefGeometry { line };
+        let geometry = BeliefGeometry::new(line);
         // The occluder 6 cm to the left and `dy` back, in the target frame.
         let corner = target.corner - 0.06 * line.along() + dy * line.normal();
         let occluder = BoxPose::occluder(corner, occluder_angle);
@@ -119,7 +119,7 @@ fn smooth_push_matches_rapier_for_a_slow_centred_push() {
         origin: target.corner,
         angle_rad: 0.0,
     };
-    let geometry = BeliefGeometry { line };
+    let geometry = BeliefGeometry::new(line);
     let w = geometry.coordinates_of(&target.corner, &occluder.corner, 0.0);
     let m = model(line, 1e-4);
     let mut x = dvector![0.0, 0.0, w[0], w[1], w[2], w[3]];
@@ -154,7 +154,7 @@ fn smooth_push_matches_rapier_for_a_slow_centred_push() {
 fn planned_tip_moves_as_the_world_paddle_does_even_into_the_target() {
     let target = BoxPose::target(Point2::new(0.02, 0.36), 0.1);
     let line = true_line(&target);
-    let geometry = BeliefGeometry { line };
+    let geometry = BeliefGeometry::new(line);
     let (occluder, occluder_size) = common::parked_occluder();
     let w = geometry.coordinates_of(&target.corner, &occluder.corner, occluder.angle_rad);
     let scene = common::scene(target, BoxSize::new(0.2, 0.15), occluder, occluder_size);
@@ -228,7 +228,7 @@ fn observation_derivatives_are_finite_and_exact_far_from_the_corners() {
     let angle = 0.05_f64;
     let target = BoxPose::target(Point2::new(0.02, 0.36), angle);
     let m = model(true_line(&target), 0.005);
-    let origin = m.geometry.line.origin;
+    let origin = m.geometry.line().origin;
     // Occluder flush (`w = 0` but for `s`), so both faces lie on the line.
     for tip_x in [-1.6, -3.0, -50.0, 1.6, 3.0, 50.0] {
         let x = dvector![tip_x, 0.1, 0.0, 0.0, 0.0, 0.0];

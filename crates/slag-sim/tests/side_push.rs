@@ -36,7 +36,7 @@ fn a_side_push_moves_the_occluder_with_the_paddle_edge_as_rapier_does() -> Resul
     assert!((start.corner - corner).norm() < 1e-9, "touched on the way");
 
     let model = PushModel::new(&config);
-    let geometry = BeliefGeometry { line };
+    let geometry = BeliefGeometry::new(line);
     let mut w = [0.0, 0.0, 0.0, 0.0];
     let v = -0.02 * along;
     let mut pushed_steps = 0;

@@ -425,7 +425,7 @@ impl<'a, W: Write + Seek> TrialLog<'a, W> {
             ));
         }
         // The marginal of s as bars in front of the target's face line.
-        let line = &self.view.geometry.line;
+        let line = self.view.geometry.line();
         let (Some(centres), Some(p)) = (self.centres.first(), update.marginals.first()) else {
             return fg::scene_update(t, entities);
         };

@@ -60,7 +60,7 @@ impl<'a> TrialView<'a> {
         Ok(Self {
             config,
             scene: *scene,
-            geometry: BeliefGeometry { line: *line },
+            geometry: BeliefGeometry::new(*line),
             laser: Laser::new(&config.scenario.laser)?,
             paddle: config.scenario.geometry.paddle(),
         })
@@ -70,7 +70,7 @@ impl<'a> TrialView<'a> {
     /// (after a re-localisation: [`TrialResult::line_of_plan`]).
     pub fn on_line(&self, line: &FrontLine) -> Self {
         Self {
-            geometry: BeliefGeometry { line: *line },
+            geometry: BeliefGeometry::new(*line),
             ..self.clone()
         }
     }

@@ -154,13 +154,13 @@ impl PlanningModel {
     /// pushing the target, whose face line is the frame of the belief.
     fn blocked_by_target(&self, tip: Point2<f64>, w: &[f64]) -> Point2<f64> {
         let l = self.smoothing_m();
-        let line = &self.geometry.line;
+        let (along, normal) = (self.geometry.along(), self.geometry.normal());
         let corner = self.geometry.target_corner(w);
         let rel = tip - corner;
-        let (a, depth) = (rel.dot(&line.along()), rel.dot(&line.normal()));
+        let (a, depth) = (rel.dot(&along), rel.dot(&normal));
         let over = logistic((a + self.paddle_half_width_m) / l);
         let back = over * l * softplus(depth / l);
-        tip - back * line.normal()
+        tip - back * normal
     }
 
     /// The smooth forward-ray range for tip `tip` and uncertain state `w`.
@@ -174,8 +174,8 @@ impl PlanningModel {
         let l = self.smoothing_m();
         let (ox, oy) = (tip[0], tip[1] - self.laser_offset_m);
         let r_max = self.max_range_m;
-        let line = &self.geometry.line;
-        let (e1, e2) = (line.along(), line.normal());
+        let line = self.geometry.line();
+        let (e1, e2) = (self.geometry.along(), self.geometry.normal());
         // Where the vertical ray x = o.x meets a face line through `corner`
         // at `angle` (`cos`, `sin`): the coordinate along it and the range.
         let face = |cx: D, cy: D, cos: D, sin: D| {
@@ -184,7 +184,7 @@ impl PlanningModel {
         };
         let (tcx, tcy) = (w[0] * e1.x + line.origin.x, w[0] * e1.y + line.origin.y);
         let angle = line.angle_rad;
-        let (a_t, r_t) = face(tcx, tcy, D::from(angle.cos()), D::from(angle.sin()));
+        let (a_t, r_t) = face(tcx, tcy, D::from(e1.x), D::from(e1.y));
         let (ocx, ocy) = (
             tcx + w[1] * e1.x + w[2] * e2.x,
             tcy + w[1] * e1.y + w[2] * e2.y,
@@ -309,7 +309,7 @@ impl Goal for PlanningModel {
     }
 
     fn jacobian(&self, _x: &DVector<f64>) -> Result<DMatrix<f64>> {
-        let along = self.geometry.line.along();
+        let along = self.geometry.along();
         let mut j = DMatrix::zeros(2, 6);
         j[(0, 0)] = 1.0;
         j[(1, 1)] = 1.0;

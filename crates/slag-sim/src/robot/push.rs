@@ -174,8 +174,8 @@ impl PushModel {
         tip_before: &Point2<f64>,
         tip_after: &Point2<f64>,
     ) -> bool {
-        let line = &geometry.line;
-        let (e1, e2) = (line.along(), line.normal());
+        let line = geometry.line();
+        let (e1, e2) = (geometry.along(), geometry.normal());
         let base = line.point_at(0.0);
         dthetas.iter().any(|&dtheta| {
             let angle = line.angle_rad + dtheta;
@@ -289,12 +289,10 @@ mod tests {
     }
 
     fn geometry(angle: f64) -> BeliefGeometry {
-        BeliefGeometry {
-            line: FrontLine {
-                origin: Point2::new(0.0, 0.35),
-                angle_rad: angle,
-            },
-        }
+        BeliefGeometry::new(FrontLine {
+            origin: Point2::new(0.0, 0.35),
+            angle_rad: angle,
+        })
     }
 
     #[test]

@@ -70,7 +70,7 @@ impl PlanSeeds for BoxSeeds<'_> {
         let steps = horizon - 1;
         let start = Point2::new(h[0], h[1]);
         let w = [h[2], h[3], h[4], h[5]];
-        let line = &self.model.geometry.line;
+        let line = &self.model.geometry.line();
         let corner = self.model.geometry.target_corner(&w);
         let (e1, e2) = (line.along(), line.normal());
         // Stand-off: the laser (behind the tip) a comfortable range from the face.

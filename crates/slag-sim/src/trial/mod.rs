@@ -219,7 +219,7 @@ pub fn run_trial_observed(
     let steps = RefCell::new(Vec::new());
     let mut recorder = Recorder::new(
         config.planner.controller.goal_radius,
-        BeliefGeometry { line },
+        BeliefGeometry::new(line),
         scene,
         &steps,
         sink,
@@ -238,7 +238,7 @@ pub fn run_trial_observed(
     let (mut updates, mut plans_made, mut stops) = (0usize, 0usize, 0usize);
     let mut filtering = std::time::Duration::ZERO;
     let summary = loop {
-        let geometry = BeliefGeometry { line };
+        let geometry = BeliefGeometry::new(line);
         let tracking = BoxTracking::new(scenario, line)?;
         let filter = TimedFilter::new(
             HistogramFilter::new(tracking, grid.clone())
@@ -270,7 +270,7 @@ pub fn run_trial_observed(
         if p_max > 0.0 || max_depth_m < f64::INFINITY {
             let axis = scenario.filter.grid.s_m;
             world.set_guard(guard::TargetGuard::new(
-                &geometry.line,
+                geometry.line(),
                 scenario.geometry.paddle_width_m,
                 (axis.min, axis.bin_width()),
                 p_max,

@@ -148,7 +148,7 @@ impl<'a> Recorder<'a> {
     /// Tells the sink the trial started.
     pub fn start(&mut self) {
         let started = Instant::now();
-        self.sink.on_start(&self.scene, &self.geometry.line);
+        self.sink.on_start(&self.scene, self.geometry.line());
         self.sink_time += started.elapsed();
     }
 

@@ -188,7 +188,7 @@ impl BoxTracking {
         }
         let noise = config.filter.process_noise.to_array();
         Ok(Self {
-            geometry: BeliefGeometry { line },
+            geometry: BeliefGeometry::new(line),
             faces: BoxFaces::new(
                 &line,
                 &config.geometry,
@@ -710,7 +710,7 @@ mod tests {
         let mut config = ScenarioConfig::default();
         config.filter.beam.shared_occluder_width = true;
         let (model, tip, z1, z2) = two_scans(&config);
-        let per_ray = BoxTracking::new(&ScenarioConfig::default(), model.geometry.line).unwrap();
+        let per_ray = BoxTracking::new(&ScenarioConfig::default(), *model.geometry.line()).unwrap();
         let n = model.grid().cell_count();
         let states = model.centres.clone();
         let batch = |m: &BoxTracking, z: &[f64]| {
