@@ -47,7 +47,7 @@ impl FrontLine {
 ///
 /// The line's direction `e₁` is computed once, in [`BeliefGeometry::new`]:
 /// the filter's process update and `Θ` turn every cell of the grid into
-/// corners, and a sine and cosine per cell were ~5 % of a trial's time.
+/// corners, and a sine and cosine per cell were ~4 % of a trial's time.
 /// The corners are the same bits as from [`FrontLine::point_at`] and
 /// [`FrontLine::along`]. (Serialised as `{ line }`, as before.)
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
