@@ -487,6 +487,11 @@ pub struct FilterConfig {
     /// of 144 seeds worse; easy seeds 0–143 unchanged; filtering ≈ 1.15× per
     /// update).
     pub side_pushes: bool,
+    /// Whether a front push in the push model also turns the occluder, as
+    /// a quasi-static push at a point off its centre of friction does
+    /// (see [`crate::robot::PushModel`]): the nominal box about its centre,
+    /// uniform pressure. Default `false` (the translation alone).
+    pub push_turns: bool,
 }
 
 impl Default for FilterConfig {
@@ -501,6 +506,7 @@ impl Default for FilterConfig {
             pressed_prior: 0.0,
             skip_below: 1e-250,
             side_pushes: true,
+            push_turns: false,
         }
     }
 }

@@ -265,6 +265,10 @@ const DOCS: &[(&str, &str)] = &[
         "Whether the push model also pushes the occluder through its right side face (the seam's side): the paddle's front edge lies along world `x` and the line is tilted, so with the tip at the line its left corner is ≈ 1.7 mm behind it, and moving left along the line it catches a flush occluder's corner; the occluder then translates along its face to the paddle's left edge (no turn). Default `true` (measured with the other defaults: hard seeds 0–431 296 / 432 against 286 / 432 without, 25 trials won and 15 lost, no block of 144 seeds worse; easy seeds 0–143 unchanged; filtering ≈ 1.15× per update).",
     ),
     (
+        "scenario.filter.push_turns",
+        "Whether a front push also turns the occluder: pushed at a point off its centre of friction (the nominal box's centre, uniform pressure), the box turns and slides as a quasi-static push does under the ellipsoidal approximation of the table's limit surface, the paddle's contact sticking or sliding at `physics.contact_friction`'s middle (see `robot::PushModel`). Against rapier (`tests/front_push_turn.rs`, 2 cm pushes of an 18.5 × 15 cm box), 8 cm from the centre the model turns it within 0.008 rad of rapier's 0.14–0.15 rad and puts the corner within 1.2 mm of rapier's (the translation alone: 2.5–2.7 cm off); 4 cm from the centre it turns 0.07–0.085 rad against rapier's 0.09–0.13, the corner 3–6 mm off (translation: 7–17 mm). Default `false` (the translation alone).",
+    ),
+    (
         "scenario.filter.skip_below",
         "Cells whose probability is below this fraction, in `[0, 1)`, of the most probable cell's are not evaluated by a scan: they take the scan's least log-likelihood, so they stay negligible (an approximation; the time saved is the share of cells skipped). Default `1e-250` (choice): below the `1e-200` floor a push lifts every cell to, so every cell is evaluated on the first scan after each push and only the cells the scans since have refuted further are skipped. `0` evaluates every cell.",
     ),

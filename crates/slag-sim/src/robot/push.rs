@@ -30,11 +30,28 @@
 //! the side face and right of it before the step (it enters through the
 //! side, however little it also moved into the front face).
 //!
-//! **Left out, on purpose:** rotation (a push off the centre of friction
-//! turns the box; the model only translates it and leaves the turn to the
-//! process noise, `filter.process_noise`), pushes through the occluder's
-//! left side face, the occluder pushing the target, and any push of the
-//! target (assumed not pushed: `s` never changes).
+//! **Turning front pushes** (`filter.push_turns`). A push at a point off
+//! the box's centre of friction turns it. Quasi-statically, the box's
+//! twist is `(v, ω) = λ (F, τ / c²)` for the table's limit surface
+//! approximated by the ellipsoid through its extremes (`f_max = μ m g`,
+//! `m_max = c f_max`, `c` the footprint's mean distance from its centre
+//! under uniform pressure). In the face's frame about the centre (`x`
+//! along `f₁`, `y` along `f₂`) the contact is at `(b, −h)`, `h = D/2`,
+//! and the force `F = F_y (f, 1)`, so `τ = F_y (b + h f)`. The contact
+//! sticks, `f = −b h / (c² + h²)` (its velocity along the face then
+//! vanishes), when that is within the paddle's friction cone `|f| ≤ μ_c`;
+//! else it slides, `f = −μ_c sign b`. A push of depth `δ` is the contact's
+//! advance along `f₂`, `λ F_y (1 + b (b + h f) / c²)`; it moves the centre
+//! by `λ F_y (f, 1)` and turns the box by `λ F_y (b + h f) / c²` (towards
+//! the paddle's side of the face). The nominal box (`W × D`) about its
+//! centre and the nominal `μ_c` (`physics.contact_friction`'s middle);
+//! the contact is the edge's deeper corner, its `b` clamped to the face.
+//! Applied per control step, the contact's shift along the turning face is
+//! integrated.
+//!
+//! **Left out, on purpose:** the side push's turn, pushes through the
+//! occluder's left side face, the occluder pushing the target, and any push
+//! of the target (assumed not pushed: `s` never changes).
 
 use nalgebra::{Point2, Vector2};
 use serde::{Deserialize, Serialize};
@@ -63,6 +80,12 @@ pub struct PushModel {
     /// Whether the paddle's left edge pushes the occluder through its
     /// right side face (see the module documentation).
     pub side_pushes: bool,
+    /// With `filter.push_turns`, the nominal footprint's mean distance
+    /// from its centre, `c` (m), by which a front push turns the occluder;
+    /// `None`: front pushes translate it.
+    pub turn_radius_m: Option<f64>,
+    /// The paddle–box friction coefficient a turning push assumes.
+    pub contact_friction: f64,
 }
 
 impl PushModel {
@@ -77,6 +100,11 @@ impl PushModel {
             paddle_half_width_m: 0.5 * config.geometry.paddle_width_m,
             paddle_length_m: config.geometry.paddle_length_m,
             side_pushes: config.filter.side_pushes,
+            turn_radius_m: config
+                .filter
+                .push_turns
+                .then(|| mean_radius(size.width_m, size.depth_m)),
+            contact_friction: config.physics.contact_friction.mid(),
         }
     }
 
@@ -212,6 +240,50 @@ impl PushModel {
             }))
     }
 
+    /// The state after a turning front push of depth `delta` with the tip at
+    /// `a` along the face (see the module documentation).
+    #[allow(clippy::too_many_arguments)]
+    fn turned(
+        &self,
+        geometry: &BeliefGeometry,
+        w: &[f64],
+        corner: &Point2<f64>,
+        along: &Vector2<f64>,
+        normal: &Vector2<f64>,
+        a: f64,
+        c: f64,
+        delta: f64,
+    ) -> [f64; UNCERTAIN_DIM] {
+        let half = 0.5 * self.nominal_width_m;
+        // The edge's deeper corner (as in `penetration`), from the centre.
+        let contact = a + self.paddle_half_width_m * normal.x.signum() * along.x;
+        let b = (contact + half).clamp(-half, half);
+        let h = 0.5 * self.nominal_depth_m;
+        let (c2, mu) = (c * c, self.contact_friction);
+        let stick = -b * h / (c2 + h * h);
+        let f = if stick.abs() <= mu {
+            stick
+        } else {
+            -mu * b.signum()
+        };
+        let moment = b + h * f;
+        let scale = delta / (1.0 + b * moment / c2);
+        let turn = scale * moment / c2;
+        let centre = corner - half * along + h * normal;
+        let (sin, cos) = turn.sin_cos();
+        let r = corner - centre;
+        let moved = centre
+            + scale * (f * along + normal)
+            + Vector2::new(cos * r.x - sin * r.y, sin * r.x + cos * r.y);
+        let shift = moved - corner;
+        [
+            w[0],
+            w[1] + shift.dot(&geometry.along()),
+            w[2] + shift.dot(&geometry.normal()),
+            w[3] + turn,
+        ]
+    }
+
     /// The uncertain state `w = (s, dx, dy, dθ)` after the paddle tip moved
     /// from `tip_before` to `tip_after`, or `None` when the paddle does not
     /// push the occluder of `w` (see the module documentation). Pure:
@@ -261,6 +333,9 @@ impl PushModel {
         if a < -self.nominal_width_m - h || a > h {
             return side;
         }
+        if let Some(c) = self.turn_radius_m {
+            return Some(self.turned(geometry, w, &corner, &along, &normal, a, c, depth_after));
+        }
         // Translate the corner by δ f₂; in the target frame (e₁, e₂) that is
         // δ (f₂·e₁, f₂·e₂) = δ (−sin dθ, cos dθ).
         Some([
@@ -272,9 +347,38 @@ impl PushModel {
     }
 }
 
+/// The mean distance from its centre of a `width × depth` rectangle's
+/// points (closed form of `∫∫ |r| dA / (w d)`).
+fn mean_radius(width: f64, depth: f64) -> f64 {
+    let (a, b) = (0.5 * width, 0.5 * depth);
+    let d = a.hypot(b);
+    (2.0 * a * b * d + a.powi(3) * ((b + d) / a).ln() + b.powi(3) * ((a + d) / b).ln())
+        / (6.0 * a * b)
+}
+
 #[cfg(test)]
 #[allow(clippy::unwrap_used)]
 mod tests {
+    #[test]
+    fn mean_radius_is_the_footprints_mean_distance_from_its_centre() {
+        // Midpoint quadrature of |r| over the rectangle, and a square's
+        // known (√2 + ln(1 + √2)) / 6 of its side.
+        let (w, d, n) = (0.185, 0.15, 400);
+        let mut sum = 0.0;
+        for i in 0..n {
+            for j in 0..n {
+                let x = ((i as f64 + 0.5) / n as f64 - 0.5) * w;
+                let y = ((j as f64 + 0.5) / n as f64 - 0.5) * d;
+                sum += x.hypot(y);
+            }
+        }
+        let quadrature = sum / (n * n) as f64;
+        // (The midpoint rule is 1.5e-7 low here: the cusp at the centre.)
+        assert!((mean_radius(w, d) - quadrature).abs() < 1e-6);
+        let square = (2f64.sqrt() + (1.0 + 2f64.sqrt()).ln()) / 6.0;
+        assert!((mean_radius(1.0, 1.0) - square).abs() < 1e-15);
+    }
+
     use super::*;
     use crate::robot::FrontLine;
 
@@ -285,6 +389,8 @@ mod tests {
             paddle_half_width_m: 0.005,
             paddle_length_m: 0.1,
             side_pushes: true,
+            turn_radius_m: None,
+            contact_friction: 0.3,
         }
     }
 
@@ -419,6 +525,8 @@ mod tests {
         // Side pushes off.
         let off = PushModel {
             side_pushes: false,
+            turn_radius_m: None,
+            contact_friction: 0.3,
             ..m
         };
         assert!(off.push(&g, &w, &right, &left).is_none());
