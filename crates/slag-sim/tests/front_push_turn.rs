@@ -86,7 +86,7 @@ fn an_off_centre_front_push_turns_the_occluder_as_rapier_does() -> Result<(), Si
             // Measured (2 cm pushes): 8 cm from the centre the model's turn
             // is within 0.008 rad of rapier's 0.14–0.15 rad; 4 cm from it,
             // near where the model's contact changes from sticking to
-            // sliding, it turns 0.069–0.085 rad where rapier turns
+            // sliding, it turns 0.067–0.085 rad where rapier turns
             // 0.092–0.127 (the true limit surface is not the ellipsoid).
             // So 40 %.
             if (model[0] - rapier[0]).abs() >= 0.4 * rapier[0].abs() + 0.005 {

@@ -266,7 +266,7 @@ const DOCS: &[(&str, &str)] = &[
     ),
     (
         "scenario.filter.push_turns",
-        "Whether a front push also turns the occluder: pushed at a point off its centre of friction (the nominal box's centre, uniform pressure), the box turns and slides as a quasi-static push does under the ellipsoidal approximation of the table's limit surface, the paddle's contact sticking or sliding at `physics.contact_friction`'s middle (see `robot::PushModel`). Against rapier (`tests/front_push_turn.rs`, 2 cm pushes of an 18.5 × 15 cm box), 8 cm from the centre the model turns it within 0.008 rad of rapier's 0.14–0.15 rad and puts the corner within 1.2 mm of rapier's (the translation alone: 2.5–2.7 cm off); 4 cm from the centre it turns 0.07–0.085 rad against rapier's 0.09–0.13, the corner 3–6 mm off (translation: 7–17 mm). Default `false` (the translation alone).",
+        "Whether a front push also turns the occluder: pushed at a point off its centre of friction (the nominal box's centre, uniform pressure), the box turns and slides as a quasi-static push does under the ellipsoidal approximation of the table's limit surface, the paddle's contact sticking or sliding at `physics.contact_friction`'s middle (see `robot::PushModel`). Against rapier (`tests/front_push_turn.rs`, 2 cm pushes of an 18.5 × 15 cm box), 8 cm from the centre the model turns it within 0.008 rad of rapier's 0.14–0.15 rad and puts the corner within 1.2 mm of rapier's (the translation alone: 2.5–2.7 cm off); 4 cm from the centre it turns 0.067–0.085 rad against rapier's 0.09–0.13, the corner 3–6 mm off (translation: 7–17 mm). Default `false` (the translation alone).",
     ),
     (
         "scenario.filter.skip_below",

@@ -255,8 +255,16 @@ impl PushModel {
         delta: f64,
     ) -> [f64; UNCERTAIN_DIM] {
         let half = 0.5 * self.nominal_width_m;
-        // The edge's deeper corner (as in `penetration`), from the centre.
-        let contact = a + self.paddle_half_width_m * normal.x.signum() * along.x;
+        // The edge's deeper corner (as in `penetration`; the tip when the
+        // edge is parallel to the face), from the centre.
+        let side = if normal.x > 0.0 {
+            1.0
+        } else if normal.x < 0.0 {
+            -1.0
+        } else {
+            0.0
+        };
+        let contact = a + self.paddle_half_width_m * side * along.x;
         let b = (contact + half).clamp(-half, half);
         let h = 0.5 * self.nominal_depth_m;
         let (c2, mu) = (c * c, self.contact_friction);
@@ -399,6 +407,47 @@ mod tests {
             origin: Point2::new(0.0, 0.35),
             angle_rad: angle,
         })
+    }
+
+    #[test]
+    fn a_turning_push_through_the_centre_translates_and_off_it_turns_towards_the_paddle() {
+        let turning = PushModel {
+            turn_radius_m: Some(mean_radius(0.185, 0.15)),
+            ..model()
+        };
+        let g = geometry(0.0);
+        // Face line y = 0.33 from x = -0.205 to -0.02; centre x = -0.1125.
+        let w = [0.0, -0.02, -0.02, 0.0];
+        let push_at = |x: f64| {
+            let (before, after) = (Point2::new(x, 0.32), Point2::new(x, 0.335));
+            (
+                model().push(&g, &w, &before, &after).unwrap(),
+                turning.push(&g, &w, &before, &after).unwrap(),
+            )
+        };
+        // Through the centre (the edge parallel to the level face: the
+        // contact is the tip).
+        let (plain, turned) = push_at(-0.1125);
+        for (p, t) in plain.iter().zip(&turned) {
+            assert!((p - t).abs() < 1e-15, "{plain:?} against {turned:?}");
+        }
+        // Off it by ±6 cm: equal and opposite turns, towards the paddle's side
+        // (left of centre turns clockwise), and the contact still ends at
+        // the paddle's edge: the pushed face passes 5 mm beyond the old line
+        // at the contact, to first order in the turn.
+        let (_, left) = push_at(-0.1125 - 0.06);
+        let (_, right) = push_at(-0.1125 + 0.06);
+        assert!(
+            left[3] < -0.01 && (left[3] + right[3]).abs() < 1e-12,
+            "{left:?} {right:?}"
+        );
+        for (state, x) in [(left, -0.1125 - 0.06), (right, -0.1125 + 0.06)] {
+            let corner = g.occluder_corner(&state);
+            let angle = g.occluder_angle(&state);
+            // The face's y at the contact's x.
+            let y = corner.y + (x - corner.x) * angle.tan();
+            assert!((y - 0.335).abs() < 5e-4, "face at {y} under the contact");
+        }
     }
 
     #[test]
