@@ -490,7 +490,9 @@ pub struct FilterConfig {
     /// Whether a front push in the push model also turns the occluder, as
     /// a quasi-static push at a point off its centre of friction does
     /// (see [`crate::robot::PushModel`]): the nominal box about its centre,
-    /// uniform pressure. Default `false` (the translation alone).
+    /// uniform pressure. Default `false` (the translation alone; measured
+    /// on hard seeds 432–719: 244 / 288 against 240, 19 trials won and 15
+    /// lost, docs/measurements.md).
     pub push_turns: bool,
 }
 
