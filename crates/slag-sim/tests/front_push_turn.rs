@@ -87,7 +87,8 @@ fn an_off_centre_front_push_turns_the_occluder_as_rapier_does() -> Result<(), Si
             // is within 0.008 rad of rapier's 0.14–0.15 rad; 4 cm from it,
             // near where the model's contact changes from sticking to
             // sliding, it turns 0.067–0.085 rad where rapier turns
-            // 0.092–0.127 (the true limit surface is not the ellipsoid).
+            // 0.092–0.127 (a guess: the true limit surface is not the
+            // ellipsoid).
             // So 40 %.
             if (model[0] - rapier[0]).abs() >= 0.4 * rapier[0].abs() + 0.005 {
                 failures.push(format!(
@@ -96,7 +97,7 @@ fn an_off_centre_front_push_turns_the_occluder_as_rapier_does() -> Result<(), Si
                 ));
             }
             // The corner, where the scans see the box: measured within 0.1–6.3
-            // mm of rapier's (half the paper's 1.2 cm `dx` bin), where the
+            // mm of rapier's (half the paper's 1.2 cm `s` bin), where the
             // translation alone is 6.5–27 mm off.
             let miss = (model[1] - rapier[1]).hypot(model[2] - rapier[2]);
             let plain_miss = (plain[1] - rapier[1]).hypot(plain[2] - rapier[2]);
