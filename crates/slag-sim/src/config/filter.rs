@@ -492,7 +492,8 @@ pub struct FilterConfig {
     /// (see [`crate::robot::PushModel`]): the nominal box about its centre,
     /// uniform pressure. Default `false` (the translation alone; measured
     /// on hard seeds 432–719: 244 / 288 against 240, 19 trials won and 15
-    /// lost, docs/measurements.md).
+    /// lost; on 0–143 123 / 144 against 127, 7 won and 11 lost:
+    /// docs/measurements.md).
     pub push_turns: bool,
 }
 
