@@ -8,7 +8,7 @@ mod common;
 
 use nalgebra::Point2;
 use slag_sim::robot::{BeliefGeometry, FrontLine, PushModel};
-use slag_sim::{BoxPose, ScenarioConfig, SimError};
+use slag_sim::{ScenarioConfig, SimError};
 
 /// Pushes the occluder (its front-right corner at the line's origin, face
 /// along the line at `angle`) with the tip starting 1 cm in front of the
@@ -25,16 +25,13 @@ fn push(angle: f64, a: f64) -> Result<[[f64; 3]; 3], SimError> {
     };
     let (along, normal) = (line.along(), line.normal());
     let corner = line.origin;
-    let target = BoxPose::target(Point2::new(0.6, 0.6), 0.0);
-    let occluder = BoxPose::occluder(corner, angle);
-    let scene = common::scene(target, size, occluder, size);
-    let mut world = common::world(&scene)?;
+    let mut world = common::lone_occluder(&line, size)?;
     common::drive_to(&mut world, corner + a * along - 0.01 * normal)?;
     assert!((world.truth().occluder.corner - corner).norm() < 1e-9);
 
-    // The scene's paddle friction (`common::scene`).
+    // The scene's paddle friction.
     let turning = PushModel {
-        contact_friction: 0.3,
+        contact_friction: common::CONTACT_FRICTION,
         ..PushModel::new(&config)
     };
     config.filter.push_turns = false;

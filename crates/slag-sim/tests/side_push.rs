@@ -8,7 +8,7 @@ mod common;
 
 use nalgebra::Point2;
 use slag_sim::robot::{BeliefGeometry, FrontLine, PushModel};
-use slag_sim::{BoxPose, ScenarioConfig, SimError};
+use slag_sim::{ScenarioConfig, SimError};
 
 /// The occluder's face direction (rad), as the hard scenes' lines are
 /// tilted (hard seed 2: 0.34 rad).
@@ -24,11 +24,7 @@ fn a_side_push_moves_the_occluder_with_the_paddle_edge_as_rapier_does() -> Resul
     };
     let (along, normal) = (line.along(), line.normal());
     let corner = line.origin;
-    // The target parked far right, out of the way.
-    let target = BoxPose::target(Point2::new(0.6, 0.6), 0.0);
-    let occluder = BoxPose::occluder(corner, ANGLE);
-    let scene = common::scene(target, size, occluder, size);
-    let mut world = common::world(&scene)?;
+    let mut world = common::lone_occluder(&line, size)?;
     // The tip on the line, 2 cm right of the corner: the edge's left corner
     // is (w/2) sin θ ≈ 1.7 mm behind the line and 1.5 cm right of the side.
     common::drive_to(&mut world, corner + 0.02 * along)?;

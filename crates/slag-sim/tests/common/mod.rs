@@ -3,6 +3,7 @@
 #![allow(dead_code)]
 
 use nalgebra::{Point2, Vector2};
+use slag_sim::robot::FrontLine;
 use slag_sim::{
     BoxPhysics, BoxPose, BoxSize, Contingency, PhysicsParams, PhysicsWorld, ScenarioConfig,
     SimError, TrueScene,
@@ -17,7 +18,11 @@ pub fn box_physics(mass_kg: f64, table_friction: f64) -> BoxPhysics {
     }
 }
 
-/// A scene with the given boxes, 0.5 kg each, table μ 0.4, contact μ 0.3.
+/// The paddle–box friction of [`scene`]'s scenes.
+pub const CONTACT_FRICTION: f64 = 0.3;
+
+/// A scene with the given boxes, 0.5 kg each, table μ 0.4, contact μ
+/// [`CONTACT_FRICTION`].
 pub fn scene(
     target: BoxPose,
     target_size: BoxSize,
@@ -33,7 +38,7 @@ pub fn scene(
         physics: PhysicsParams {
             target: box_physics(0.5, 0.4),
             occluder: box_physics(0.5, 0.4),
-            contact_friction: 0.3,
+            contact_friction: CONTACT_FRICTION,
         },
     }
 }
@@ -44,6 +49,15 @@ pub fn parked_occluder() -> (BoxPose, BoxSize) {
         BoxPose::occluder(Point2::new(-0.6, 0.6), 0.0),
         BoxSize::new(0.15, 0.15),
     )
+}
+
+/// A world of a lone occluder of `size`, its front-right corner at
+/// `line`'s origin and its face along `line`, the target parked far right,
+/// out of the way.
+pub fn lone_occluder(line: &FrontLine, size: BoxSize) -> Result<PhysicsWorld, SimError> {
+    let target = BoxPose::target(Point2::new(0.6, 0.6), 0.0);
+    let occluder = BoxPose::occluder(line.origin, line.angle_rad);
+    world(&scene(target, size, occluder, size))
 }
 
 /// A world for `scene` with the default configuration.
