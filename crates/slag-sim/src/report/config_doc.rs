@@ -322,7 +322,7 @@ const DOCS: &[(&str, &str)] = &[
     ),
     (
         "planner.controller",
-        "The re-planning controller. Defaults: k = 15 (paper), ω = 0.9 (measured; the paper's 0.5), plans always goal-directed (paper's hardware run), the hypothesis-ratio divergence test at 0.8 (paper's hardware run), r = 0.01 m, T = 20 knots, α = 0.5, the region scale of `Γ` at four bin widths, SQP to an optimality of 1e-4 in at most 30 iterations with Clarabel's QP tolerance of 1e-8 (choices, measured: see the source).",
+        "The re-planning controller. Defaults: k = 15 (paper), ω = 0.99 (measured; the paper's 0.5), plans always goal-directed (paper's hardware run), the hypothesis-ratio divergence test at 0.8 (paper's hardware run), r = 0.01 m, T = 20 knots, α = 0.5, the region scale of `Γ` at four bin widths, SQP to an optimality of 1e-4 in at most 30 iterations with Clarabel's QP tolerance of 1e-8 (choices, measured: see the source).",
     ),
     ("planner.model", "The smooth planning models."),
     (
@@ -380,7 +380,7 @@ const DOCS: &[(&str, &str)] = &[
     ),
     (
         "planner.controller.goal_probability",
-        "Stop once `Θ(b, r, x_g) ≥ ω`. Box planner default: 0.9 (measured 2026-12-23 on hard seeds 0–719 against the paper's 0.5, first on 432–719: 555 / 720 against 510, 66 trials won and 21 lost; easy seeds 0–143 the same trials; see docs/measurements.md).",
+        "Stop once `Θ(b, r, x_g) ≥ ω`. Box planner default: 0.99 (measured on hard seeds 0–719, first on the held-out 432–719: against 0.9 626 / 720 against 589, 41 trials won and 4 lost, median updates 184.5 against 172; 0.9 had given 555 / 720 against the paper's 0.5, 510; easy seeds 0–143 and the paper's seeds 0–11 the same trials as with 0.9; 0.999 gave 632 / 720, not significantly more, in more updates; see docs/measurements.md).",
     ),
     (
         "planner.controller.min_information",

@@ -15,7 +15,7 @@ use super::target_motion::RelocaliseConfig;
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct BoxPlannerConfig {
-    /// The re-planning controller. Defaults: k = 15 (paper), ω = 0.9
+    /// The re-planning controller. Defaults: k = 15 (paper), ω = 0.99
     /// (measured; the paper's 0.5), plans always goal-directed (paper's hardware run), the
     /// hypothesis-ratio divergence test at 0.8 (paper's hardware run),
     /// r = 0.01 m, T = 20 knots, α = 0.5, the region scale of `Γ` at four
@@ -116,18 +116,20 @@ impl Default for BoxPlannerConfig {
                     ..PlannerSettings::default()
                 },
                 goal_radius: 0.01,
-                // ω (the paper's 0.5). Measured on 2026-12-23 against 0.5,
-                // hard trials, first on blocks of 144 seeds other than the
-                // 0–143 the other defaults were chosen on: seeds 432–575
-                // 109 / 144 against 95 (20 won, 6 lost), 576–719 115
-                // against 108 (13 / 6), then 144–287 106 against 95 (14 /
-                // 3), 288–431 102 against 95 (9 / 2), 0–143 123 against 117
-                // (10 / 4): 555 / 720 against 510; failures of 10 cm or
-                // more 60 against 47; median updates 161–186 per block
-                // against 144–159.
-                // Easy seeds 0–143: the same 144 trials. The paper's seeds
-                // 0–11: hard 12 / 12 against 11 / 12 (docs/measurements.md).
-                goal_probability: 0.9,
+                // ω (the paper's 0.5). 0.9 was measured on 2026-12-23
+                // against 0.5 (hard seeds 0–719: 555 / 720 against 510, 66
+                // trials won and 21 lost). 0.99 on 2026-12-24 against 0.9,
+                // first on the held-out hard seeds 432–719: 251 / 288
+                // against 240 (11 won, 0 lost), then 144–431 246 against 222
+                // (26 / 2) and 0–143 129 against 127 (4 / 2): 626 / 720
+                // against 589 (41 / 4); failures of 10 cm or more 28 against
+                // 25; median updates 184.5 against 172 (every block of 144
+                // at most 198). Easy seeds 0–143 and the paper's seeds 0–11
+                // (easy and hard): the same trials. 0.999 gave 632 / 720,
+                // 12 won and 6 lost against 0.99 (not significant), at a
+                // median 189 updates, two blocks above 200
+                // (docs/measurements.md).
+                goal_probability: 0.99,
                 // The paper's (see `GoalTest`). Measured on seeds 0–143:
                 // `EveryUpdate` gives hard 90 / 144 against 100 (failures of
                 // 10 cm or more 3 against 7, median updates 188.5 against
