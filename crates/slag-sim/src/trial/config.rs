@@ -119,12 +119,12 @@ impl Default for BoxPlannerConfig {
                 // ω (the paper's 0.5). 0.9 was measured on 2026-12-23
                 // against 0.5 (hard seeds 0–719: 555 / 720 against 510, 66
                 // trials won and 21 lost). 0.99 on 2026-12-24 against 0.9,
-                // first on the held-out hard seeds 432–719: 251 / 288
-                // against 240 (11 won, 0 lost), then 144–431 246 against 222
-                // (26 / 2) and 0–143 129 against 127 (4 / 2): 626 / 720
-                // against 589 (41 / 4); failures of 10 cm or more 28 against
-                // 25; median updates 184.5 against 172 (every block of 144
-                // at most 198). Easy seeds 0–143 and the paper's seeds 0–11
+                // first on hard seeds 432–719 (where settings are compared
+                // since 2026-12-23): 251 / 288 against 240 (11 won, 0 lost),
+                // then 144–431 246 against 222 (26 / 2) and 0–143 129
+                // against 127 (4 / 2): 626 / 720 against 589 (41 / 4);
+                // failures of 10 cm or more 28 against 25; median updates
+                // 184.5 against 172 (every block of 144 at most 198). Easy seeds 0–143 and the paper's seeds 0–11
                 // (easy and hard): the same trials. 0.999 gave 632 / 720,
                 // 12 won and 6 lost against 0.99 (not significant), at a
                 // median 189 updates, two blocks above 200
