@@ -380,7 +380,7 @@ const DOCS: &[(&str, &str)] = &[
     ),
     (
         "planner.controller.goal_probability",
-        "Stop once `Θ(b, r, x_g) ≥ ω`. Box planner default: 0.99 (measured on hard seeds 0–719, first on 432–719, where settings are compared since 2026-12-23: against 0.9 626 / 720 against 589, 41 trials won and 4 lost, median updates 184.5 against 172; 0.9 had given 555 / 720 against the paper's 0.5, 510; easy seeds 0–143 and the paper's seeds 0–11 the same trials as with 0.9; 0.999 gave 632 / 720, not significantly more, in more updates; see docs/measurements.md).",
+        "Stop once `Θ(b, r, x_g) ≥ ω`. Box planner default: 0.99 (measured on hard seeds 0–719, first on 432–719, where settings are compared since 2026-12-23: against 0.9 626 / 720 against 589, 41 trials won and 4 lost, median updates 184.5 against 172; then on the fresh seeds 720–1007 240 / 288 against 235, 8 won and 3 lost, failures of 10 cm or more 23 against 17; 0.9 had given 555 / 720 against the paper's 0.5, 510; easy seeds 0–143 and the paper's seeds 0–11 the same trials as with 0.9; 0.999 gave 632 / 720, not significantly more, in more updates; see docs/measurements.md).",
     ),
     (
         "planner.controller.min_information",

@@ -124,11 +124,13 @@ impl Default for BoxPlannerConfig {
                 // then 144–431 246 against 222 (26 / 2) and 0–143 129
                 // against 127 (4 / 2): 626 / 720 against 589 (41 / 4);
                 // failures of 10 cm or more 28 against 25; median updates
-                // 184.5 against 172 (every block of 144 at most 198). Easy seeds 0–143 and the paper's seeds 0–11
-                // (easy and hard): the same trials. 0.999 gave 632 / 720,
-                // 12 won and 6 lost against 0.99 (not significant), at a
-                // median 189 updates, two blocks above 200
-                // (docs/measurements.md).
+                // 184.5 against 172 (every block of 144 at most 198). Then
+                // on the fresh seeds 720–1007: 240 / 288 against 235 (8 /
+                // 3), failures of 10 cm or more 23 against 17. Easy seeds
+                // 0–143 and the paper's seeds 0–11 (easy and hard): the
+                // same trials. 0.999 gave 632 / 720 on 0–719, 12 won and 6
+                // lost against 0.99 (not significant), at a median 189
+                // updates, two blocks above 200 (docs/measurements.md).
                 goal_probability: 0.99,
                 // The paper's (see `GoalTest`). Measured on seeds 0–143:
                 // `EveryUpdate` gives hard 90 / 144 against 100 (failures of
