@@ -45,8 +45,8 @@ enum Command {
         /// The contingency.
         #[arg(long, default_value = "easy")]
         contingency: Contingency,
-        /// The trial's seed.
-        #[arg(long, default_value_t = 0)]
+        /// The trial's seed (a whole number, 0 or more).
+        #[arg(long, default_value_t = 0, value_parser = whole_number, allow_hyphen_values = true)]
         seed: u64,
         /// A TOML configuration (see `slag config`); defaults otherwise.
         #[arg(long)]
@@ -73,11 +73,11 @@ enum Command {
     /// Figure 3(c, d) (figure3.svg, figure3.png) in DIR.
     Experiment {
         /// Trials per contingency (seeds 0..N, or from --first-seed).
-        #[arg(long, default_value_t = 12)]
+        #[arg(long, default_value_t = 12, value_parser = at_least_one, allow_hyphen_values = true)]
         trials: u64,
         /// The first seed: runs seeds S..S+N (0, the paper's experiment, by
         /// default; others measure a setting on seeds it was not tuned on).
-        #[arg(long, value_name = "S", default_value_t = 0)]
+        #[arg(long, value_name = "S", default_value_t = 0, value_parser = whole_number, allow_hyphen_values = true)]
         first_seed: u64,
         /// The contingencies.
         #[arg(long, value_enum, default_value = "both")]
@@ -98,6 +98,24 @@ enum Command {
     },
     /// Print the default configuration as TOML, every key commented.
     Config,
+}
+
+/// A seed or count: a whole number from 0 to `u64::MAX`.
+fn whole_number(text: &str) -> Result<u64, String> {
+    text.trim()
+        .parse()
+        .map_err(|_| format!("need a whole number from 0 to {}, got `{text}`", u64::MAX))
+}
+
+/// A count of at least one.
+fn at_least_one(text: &str) -> Result<u64, String> {
+    match text.trim().parse() {
+        Ok(0) | Err(_) => Err(format!(
+            "need a whole number from 1 to {}, got `{text}`",
+            u64::MAX
+        )),
+        Ok(n) => Ok(n),
+    }
 }
 
 /// Writes a line to standard output: an error, not a panic, when it cannot
@@ -173,7 +191,7 @@ fn summary_line(s: &TrialSummary) -> String {
         n => format!("{moved}, re-localised {n}×"),
     };
     format!(
-        "{} seed {}: final error {:.2} cm ({}), {} filter updates, {} re-plans, {} pushes{moved}, {:?}, {:.1} s (filter {:.1}, plan {:.1}, physics {:.1})",
+        "{} seed {}: final error {:.2} cm ({}), {} filter updates, {} re-plans, {} pushes{moved}, {}, {:.1} s (filter {:.1}, plan {:.1}, physics {:.1})",
         s.contingency,
         s.seed,
         100.0 * s.final_error_m,
@@ -267,7 +285,7 @@ fn run(cli: Cli) -> Result<()> {
                 }
                 let h = &p.samples[0];
                 say!(
-                    "plan {:2} after update {:3}: hypothesis s={:+.3} dx={:+.3} dy={:+.3} dθ={:+.3}, J = {:.3}, SQP {:?} in {} iterations, ended {:?} after {} steps",
+                    "plan {:2} after update {:3}: hypothesis s={:+.3} dx={:+.3} dy={:+.3} dθ={:+.3}, J = {:.3}, SQP {:?} in {} iterations, {} after {} steps",
                     p.index,
                     p.after_update,
                     h[2],
@@ -277,7 +295,10 @@ fn run(cli: Cli) -> Result<()> {
                     p.cost,
                     p.status,
                     p.iterations,
-                    p.end,
+                    p.end
+                        .map_or("still running at the trial's end".to_string(), |e| format!(
+                            "ended {e}"
+                        )),
                     p.steps_executed
                 );
             }

@@ -39,6 +39,38 @@ fn bad_arguments_fail_with_a_message() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// Seeds and counts that are not whole numbers (or a count of 0) are
+/// refused with a message saying what is needed, before anything runs.
+#[test]
+fn seeds_and_counts_must_be_whole_numbers() {
+    let dir = std::env::temp_dir().join(format!("slag-cli-counts-{}", std::process::id()));
+    let out_dir = dir.to_str().unwrap();
+    let cases: [(&[&str], &str); 5] = [
+        (&["trial", "--seed", "-1"], "need a whole number from 0"),
+        (&["trial", "--seed=1.5"], "need a whole number from 0"),
+        (
+            &["experiment", "--trials", "0", "--out", out_dir],
+            "need a whole number from 1",
+        ),
+        (
+            &["experiment", "--trials", "-2", "--out", out_dir],
+            "need a whole number from 1",
+        ),
+        (
+            &["experiment", "--first-seed", "-3", "--out", out_dir],
+            "need a whole number from 0",
+        ),
+    ];
+    for (args, message) in cases {
+        let out = slag(args);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success(), "{args:?}");
+        assert!(stderr.contains(message), "{args:?}: {stderr}");
+        assert!(!stderr.contains("panicked"), "{args:?}: {stderr}");
+    }
+    assert!(!dir.exists(), "nothing ran");
+}
+
 #[test]
 fn config_errors_name_the_field_and_exit_non_zero() {
     let dir = std::env::temp_dir().join(format!("slag-cli-test-{}", std::process::id()));

@@ -26,6 +26,25 @@ pub enum Termination {
     Stopped,
 }
 
+impl Termination {
+    /// The name used in serialised results (`goal_reached`, ...), which
+    /// [`std::fmt::Display`] also prints.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::GoalReached => "goal_reached",
+            Self::UpdateLimit => "update_limit",
+            Self::PlanLimit => "plan_limit",
+            Self::Stopped => "stopped",
+        }
+    }
+}
+
+impl std::fmt::Display for Termination {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
 /// What a controller run did.
 #[derive(Clone, Debug)]
 pub struct RunSummary<B> {

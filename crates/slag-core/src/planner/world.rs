@@ -67,6 +67,26 @@ pub enum PlanEnd {
     GoalReached,
 }
 
+impl PlanEnd {
+    /// The name used in serialised results (`completed`, ...), which
+    /// [`std::fmt::Display`] also prints.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::Completed => "completed",
+            Self::Diverged => "diverged",
+            Self::UpdateLimit => "update_limit",
+            Self::Stopped => "stopped",
+            Self::GoalReached => "goal_reached",
+        }
+    }
+}
+
+impl std::fmt::Display for PlanEnd {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
 /// One filter update, as reported to an [`Observer`].
 #[derive(Debug)]
 pub struct UpdateEvent<'a, B> {
@@ -116,3 +136,33 @@ pub trait Observer<B> {
 pub struct NoObserver;
 
 impl<B> Observer<B> for NoObserver {}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::PlanEnd;
+    use crate::planner::Termination;
+
+    /// The printed names are the serialised ones, so that a CSV, a log line
+    /// and a JSON result spell a termination the same way.
+    #[test]
+    fn display_names_are_the_serialised_names() {
+        for end in [
+            PlanEnd::Completed,
+            PlanEnd::Diverged,
+            PlanEnd::UpdateLimit,
+            PlanEnd::Stopped,
+            PlanEnd::GoalReached,
+        ] {
+            assert_eq!(serde_json::to_string(&end).unwrap(), format!("\"{end}\""));
+        }
+        for t in [
+            Termination::GoalReached,
+            Termination::UpdateLimit,
+            Termination::PlanLimit,
+            Termination::Stopped,
+        ] {
+            assert_eq!(serde_json::to_string(&t).unwrap(), format!("\"{t}\""));
+        }
+    }
+}

@@ -152,7 +152,7 @@ pub fn summarise(
     );
     for t in trials {
         csv.push_str(&format!(
-            "{},{},{},{:.5},{},{},{},{:?},{:.3},{:.3},{:.3},{:.3},{:.5},{:.5},{}\n",
+            "{},{},{},{:.5},{},{},{},{},{:.3},{:.3},{:.3},{:.3},{:.5},{:.5},{}\n",
             t.contingency,
             t.seed,
             t.success,
@@ -185,7 +185,7 @@ pub fn summarise(
     for (name, c) in &summary.contingencies {
         md.push_str(&format!("{}.\n\n", c.line(name)));
     }
-    md.push_str("The paper's claims (SCENARIO.md), against these trials:\n\n");
+    md.push_str("The paper's claims (docs/spec/SCENARIO.md), against these trials:\n\n");
     for claim in &summary.paper_claims {
         md.push_str(&format!("* {}\n", claim.line()));
     }

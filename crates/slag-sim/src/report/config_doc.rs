@@ -218,7 +218,7 @@ const DOCS: &[(&str, &str)] = &[
     ),
     (
         "scenario.filter.beam.bin_width_spread",
-        "Whether the likelihood of a cell accounts for the cell's width: the hit variance is inflated by the spread of the expected range across the cell and the hit probability of a face edge is averaged over it. Default `true` (\"bins are coarser than the noise\", SCENARIO.md). Measured (seeds 0–11) with `occluder_offset = \"per_ray\"` and one initial scan: `false` left easy at 12/12 and raised hard from 2/12 to 7/12; `occluder_offset` is the fix that keeps the cell accounting.",
+        "Whether the likelihood of a cell accounts for the cell's width: the hit variance is inflated by the spread of the expected range across the cell and the hit probability of a face edge is averaged over it. Default `true` (\"bins are coarser than the noise\", docs/spec/SCENARIO.md). Measured (seeds 0–11) with `occluder_offset = \"per_ray\"` and one initial scan: `false` left easy at 12/12 and raised hard from 2/12 to 7/12; `occluder_offset` is the fix that keeps the cell accounting.",
     ),
     (
         "scenario.filter.beam.likelihood_exponent",
@@ -424,7 +424,7 @@ const DOCS: &[(&str, &str)] = &[
     ),
     (
         "planner.controller.planner.fallback_goal_distance",
-        "When the goal-directed solve does not converge, the information plan (no goal) is executed instead (ALGORITHM.md §6); it may lead away from the goal, and once the goal is beyond one plan's reach every later goal-directed solve fails too. A fallback whose hypothesis ends farther than this from the goal (m) is replaced by the goal-directed solve's last iterate when that ends nearer. `inf`: always the information plan. Box planner default: 0.3 m (choice, below one plan's reach of 0.475 m; measured on hard seeds 0–575: 402 / 576 against 405 / 576 without it, 10 trials won and 13 lost, and no trial runs away: hard seed 499 49.6 → 1.0 cm, seed 3 with `--no-push` 168.6 → 3.1 cm).",
+        "When the goal-directed solve does not converge, the information plan (no goal) is executed instead (docs/spec/ALGORITHM.md §6); it may lead away from the goal, and once the goal is beyond one plan's reach every later goal-directed solve fails too. A fallback whose hypothesis ends farther than this from the goal (m) is replaced by the goal-directed solve's last iterate when that ends nearer. `inf`: always the information plan. Box planner default: 0.3 m (choice, below one plan's reach of 0.475 m; measured on hard seeds 0–575: 402 / 576 against 405 / 576 without it, 10 trials won and 13 lost, and no trial runs away: hard seed 499 49.6 → 1.0 cm, seed 3 with `--no-push` 168.6 → 3.1 cm).",
     ),
     (
         "planner.controller.planner.region_scale",

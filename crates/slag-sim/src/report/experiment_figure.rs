@@ -10,7 +10,7 @@
 use std::path::Path;
 
 use super::png::write_svg_png;
-use super::svg::{Panel, Style, Svg, ticks};
+use super::svg::{Anchor, Panel, Style, Svg, ticks};
 use crate::contingency::Contingency;
 use crate::error::SimError;
 use crate::experiment::{ErrorTrace, read_traces};
@@ -31,6 +31,8 @@ pub fn experiment_figure_svg(traces: &[ErrorTrace]) -> String {
         .max()
         .unwrap_or(1)
         .max(2) as f64;
+    // (Room right of the longest trial for its ×.)
+    let x_max = max_updates * 1.03;
     let max_error = traces
         .iter()
         .flat_map(|t| {
@@ -55,7 +57,7 @@ pub fn experiment_figure_svg(traces: &[ErrorTrace]) -> String {
             top: 40.0,
             width: panel_width,
             height: height - 100.0,
-            x: (0.0, max_updates),
+            x: (0.0, x_max),
             y: (0.0, y_max),
         };
         let mine: Vec<&ErrorTrace> = traces
@@ -65,7 +67,7 @@ pub fn experiment_figure_svg(traces: &[ErrorTrace]) -> String {
         let title = format!("({letter}) {contingency}, n = {}", mine.len());
         panel.axes(
             &mut svg,
-            &ticks(0.0, max_updates, 6),
+            &ticks(0.0, x_max, 6),
             &ticks(0.0, y_max, 6),
             &|v| format!("{v}"),
             ("filter update", "localisation error (cm)", &title),
@@ -84,6 +86,13 @@ pub fn experiment_figure_svg(traces: &[ErrorTrace]) -> String {
             svg.cross("termination", end, 5.0, &Style::stroke("red", 2.0));
         }
     }
+    svg.text(
+        (0.5 * width, height - 10.0),
+        12.0,
+        Anchor::Middle,
+        0.0,
+        "lines: the MAP estimate's corner error after each filter update; red ×: the trial's final error, paddle tip to true corner",
+    );
     svg.finish()
 }
 
@@ -129,6 +138,7 @@ mod tests {
         assert_eq!(svg.matches(r#"<polyline class="trial""#).count(), 3);
         assert_eq!(svg.matches(r#"<path class="termination""#).count(), 3);
         assert!(svg.contains("(c) easy, n = 2") && svg.contains("(d) hard, n = 1"));
+        assert!(svg.contains("red ×: the trial's final error"));
     }
 
     #[test]
