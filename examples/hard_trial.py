@@ -13,6 +13,11 @@ import argparse
 import slag
 
 
+def goal_threshold(config: slag.Config) -> float:
+    """The goal threshold ω of ``config`` (``planner.controller.goal_probability``)."""
+    return float(config.to_dict()["planner"]["controller"]["goal_probability"])
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seed", type=int, default=0, help="the trial's seed")
@@ -51,10 +56,13 @@ def main() -> None:
     for p in result.plans:
         ax_err.axvline(p["after_update"], color="grey", lw=0.5)
 
-    ax_theta.plot(result.update, result.goal_probability)
-    ax_theta.axhline(0.5, color="r", lw=0.5)
+    # The controller stops once Θ ≥ ω: draw the configuration's ω.
+    omega = goal_threshold(config)
+    ax_theta.plot(result.update, result.goal_probability, label="Θ")
+    ax_theta.axhline(omega, color="r", lw=0.5, label=f"ω = {omega:g} (goal threshold)")
     ax_theta.set_xlabel("filter update")
     ax_theta.set_ylabel("Θ (goal probability)")
+    ax_theta.legend(fontsize=7)
     fig.tight_layout()
     fig.savefig(args.out, dpi=120)
     print(f"wrote {args.out}")

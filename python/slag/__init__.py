@@ -13,25 +13,32 @@ The planner on your own problem: write a model in Python (see
 domain in Python), then ``slag.solve_dirtran``, ``slag.create_plan`` or
 ``slag.run_controller``. The SQP solver on its own: ``slag.minimize``.
 
-Every error is a ``slag.SlagError`` (``ConfigError``, ``DimensionError``,
-``NonFiniteError``, ``ModelError``, ``BeliefError``, ``SolverError``,
-``SimulationError``), except that an exception raised in one of your
-callbacks reaches you as itself, and a dtype that is not real is a
-``TypeError``.
+Errors: slag's own are ``slag.SlagError`` subclasses (``ConfigError``,
+``DimensionError``, ``NonFiniteError``, ``ModelError``, ``BeliefError``,
+``SolverError``, ``SimulationError``); the bad-input ones, ``ConfigError``,
+``DimensionError`` and ``NonFiniteError``, are also ``ValueError`` s, so
+``except ValueError`` catches bad input as with numpy and scipy. Otherwise
+Python's conventions hold: an exception raised in one of your callbacks
+reaches you as itself; an argument of the wrong type (a dtype that is not
+real, a float where an integer is needed) is a ``TypeError``; a file that
+cannot be read (``Config.load``) is an ``OSError`` such as
+``FileNotFoundError``.
 """
 
-from ._slag import (
+from ._errors import (
     BeliefError,
-    Config,
     ConfigError,
     DimensionError,
-    HistogramBelief,
     ModelError,
     NonFiniteError,
-    ParticleBelief,
     SimulationError,
     SlagError,
     SolverError,
+)
+from ._slag import (
+    Config,
+    HistogramBelief,
+    ParticleBelief,
     SqpResult,
     StepEdgeModel,
     TrialResult,

@@ -7,18 +7,19 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+# The exception classes are defined in Python (``slag._errors``; the three
+# bad-input ones are also ``ValueError``s) and re-exported by the core.
+from ._errors import BeliefError as BeliefError
+from ._errors import ConfigError as ConfigError
+from ._errors import DimensionError as DimensionError
+from ._errors import ModelError as ModelError
+from ._errors import NonFiniteError as NonFiniteError
+from ._errors import SimulationError as SimulationError
+from ._errors import SlagError as SlagError
+from ._errors import SolverError as SolverError
 from .models import ModelProtocol
 
 __version__: str
-
-class SlagError(Exception): ...
-class ConfigError(SlagError): ...
-class DimensionError(SlagError): ...
-class NonFiniteError(SlagError): ...
-class ModelError(SlagError): ...
-class BeliefError(SlagError): ...
-class SolverError(SlagError): ...
-class SimulationError(SlagError): ...
 
 Contingency = Literal["easy", "hard"]
 FloatArray = NDArray[np.float64]
@@ -30,7 +31,14 @@ class Config:
     @classmethod
     def from_toml(cls, text: str) -> Config: ...
     @classmethod
-    def load(cls, path: str | PathLike[str]) -> Config: ...
+    def load(cls, path: str | PathLike[str]) -> Config:
+        """A configuration from a TOML file (a patch over the defaults).
+
+        Raises ``ConfigError`` as ``Config(patch)`` does, or for text that is
+        not UTF-8; an ``OSError`` (``FileNotFoundError``, ``PermissionError``,
+        ..., with ``filename`` set; not a ``SlagError``) if the file cannot
+        be read.
+        """
     def to_toml(self) -> str: ...
     def to_dict(self) -> dict[str, Any]: ...
     def patched(self, patch: dict[str, Any]) -> Config: ...
@@ -143,7 +151,21 @@ def minimize(
     bounds: tuple[ArrayLike, ArrayLike] | None = None,
     hessian: MatrixFn | None = None,
     settings: dict[str, Any] | None = None,
-) -> SqpResult: ...
+) -> SqpResult:
+    """Minimises ``objective(x)`` subject to ``equalities(x) = 0``,
+    ``inequalities(x) <= 0`` and ``lower <= x <= upper`` by slag's SQP solver
+    (ℓ1 penalty, trust region, Clarabel QPs). The GIL is released between
+    callbacks.
+
+    ``gradient`` defaults to central finite differences, ``hessian`` to
+    quasi-Newton; ``equalities``/``inequalities`` are ``(function, jacobian)``
+    pairs (Jacobians dense, ``(rows, cols, values)`` triplets or scipy
+    sparse); ``settings`` holds ``SqpSettings`` fields.
+
+    Raises ``ConfigError`` for bad settings or bounds, ``DimensionError`` for
+    a callback output of the wrong shape, ``NonFiniteError`` for NaN in
+    ``x0`` or at an accepted point; a callback's own exception as itself.
+    """
 
 class StepEdgeModel:
     """slag-core's step-edge domain, in Rust."""
@@ -176,7 +198,12 @@ class HistogramBelief:
     def mean(self) -> FloatArray: ...
     def covariance(self) -> FloatArray: ...
     def kl_divergence(self, other: HistogramBelief) -> float: ...
-    def ball_probability(self, centre: ArrayLike, radius: float) -> float: ...
+    def ball_probability(self, centre: ArrayLike, radius: float) -> float:
+        """The probability within Euclidean distance ``radius`` of ``centre``.
+
+        Raises ``ConfigError`` if ``radius`` is negative or not finite,
+        ``NonFiniteError`` if ``centre`` holds NaN or infinity.
+        """
 
 class ParticleBelief:
     def __init__(
@@ -190,7 +217,12 @@ class ParticleBelief:
     def effective_sample_size(self) -> float: ...
     def mode(self) -> FloatArray: ...
     def mean(self) -> FloatArray: ...
-    def ball_probability(self, centre: ArrayLike, radius: float) -> float: ...
+    def ball_probability(self, centre: ArrayLike, radius: float) -> float:
+        """The probability within Euclidean distance ``radius`` of ``centre``.
+
+        Raises ``ConfigError`` if ``radius`` is negative or not finite,
+        ``NonFiniteError`` if ``centre`` holds NaN or infinity.
+        """
     def __len__(self) -> int: ...
 
 Model = StepEdgeModel | ModelProtocol
@@ -219,7 +251,22 @@ def create_plan(
     goal_probability: float = 0.5,
     static_world: bool = True,
     filter: dict[str, Any] | None = None,
-) -> dict[str, Any]: ...
+) -> dict[str, Any]:
+    """``CreatePlan`` (Algorithm 2): draws the hypothesis (the belief's mode)
+    and ``k - 1`` samples with a ``ChaCha8(seed)`` stream, solves the
+    goal-directed DirTran and, if its nominal final belief is not confident
+    and ``information_plans`` is on, an information-gathering one (GIL
+    released).
+
+    ``goal_radius`` (finite, ``> 0``) and ``goal_probability``
+    (``0 < ω ≤ 1``) are ``r`` and ``ω`` of ``Θ``; ``seed`` is a non-negative
+    integer. Returns the chosen solve (as ``solve_dirtran``) plus
+    ``samples``, ``hypothesis``, ``solves``, ``nominal_goal_probability``.
+
+    Raises ``ConfigError`` for a bad setting, ``goal_radius``,
+    ``goal_probability`` or ``seed``; ``DimensionError`` if ``known`` or the
+    belief does not fit the model; ``SolverError`` if no plan could be made.
+    """
 def run_controller(
     model: Model,
     belief: Belief,
@@ -230,4 +277,24 @@ def run_controller(
     static_world: bool = True,
     filter: dict[str, Any] | None = None,
     on_update: Callable[[dict[str, Any]], bool | None] | None = None,
-) -> dict[str, Any]: ...
+) -> dict[str, Any]:
+    """Runs the re-planning controller (Algorithm 1) until ``Θ ≥ ω`` or a
+    limit: plan, execute in ``world``, filter each measurement, re-plan when
+    the belief diverges (GIL released between callbacks).
+
+    ``world`` has ``known_state()`` and ``execute(u)`` returning
+    ``(known, z)`` or a list of such pairs; ``settings`` holds controller
+    settings (``goal_radius``, ``goal_probability``, ``divergence``,
+    ``max_updates``, ``planner``, ...); ``seed`` (a non-negative integer)
+    seeds the planner's sampling. ``on_update(dict)`` is called after each
+    filter update; a truthy return stops the run (termination
+    ``"stopped"``), an exception stops it and is raised from here.
+
+    Returns ``termination``, ``updates``, ``goal_probability``, ``belief``
+    (the final one), ``plans`` and per-update arrays ``known``, ``z``,
+    ``action``, ``theta``, ``mode``, ``plan``, ``step``.
+
+    Raises ``ConfigError`` for a bad setting or ``seed``, ``DimensionError``
+    if the belief does not fit the model, ``SolverError`` if no plan could
+    be made; a model's, ``world``'s or ``on_update``'s exception as itself.
+    """

@@ -744,3 +744,42 @@ fn nominal_beliefs_of_a_solve_that_does_not_fit_are_a_typed_error() {
         assert!(err.to_string().contains("solve"), "{err}");
     });
 }
+
+/// `create_plan` checks `r` and `ω` as the controller's settings do: a
+/// typed error naming the field, before any solve.
+#[test]
+fn create_plan_rejects_a_bad_goal_radius_or_probability() {
+    let filter = step_edge::histogram_filter().unwrap();
+    let planner = Planner::new(
+        &StepEdge,
+        &StepEdge,
+        &StepEdge,
+        &filter,
+        trial_settings().planner,
+    )
+    .unwrap();
+    let prior = step_edge::histogram_prior().unwrap();
+    let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(1);
+    let samples = planner
+        .draw_samples(&prior, &[step_edge::START], &mut rng)
+        .unwrap();
+    let bad = [
+        (0.01, f64::NAN, "goal_probability"),
+        (0.01, -1.0, "goal_probability"),
+        (0.01, 0.0, "goal_probability"),
+        (0.01, 2.0, "goal_probability"),
+        (-0.01, 0.5, "goal_radius"),
+        (0.0, 0.5, "goal_radius"),
+        (f64::NAN, 0.5, "goal_radius"),
+        (f64::INFINITY, 0.5, "goal_radius"),
+    ];
+    for (radius, omega, name) in bad {
+        let err = planner
+            .create_plan(&prior, samples.clone(), None, radius, omega, false)
+            .unwrap_err();
+        match &err {
+            Error::InvalidArgument { field, .. } => assert_eq!(field, name, "{err}"),
+            other => panic!("r = {radius}, ω = {omega}: {other}"),
+        }
+    }
+}

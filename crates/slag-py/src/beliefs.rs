@@ -8,8 +8,8 @@ use slag_core::belief::{
     Belief, Grid, HistogramBelief as CoreHistogram, ParticleBelief as CoreParticles,
 };
 
-use crate::convert::{array, read_array, read_matrix, read_vector, vector};
-use crate::errors::{DimensionError, PyResultOf};
+use crate::convert::{array, bins_arg, read_array, read_matrix, read_vector, seed_arg, vector};
+use crate::errors::{ConfigError, DimensionError, PyResultOf};
 
 /// A histogram belief on a regular grid over the uncertain state.
 ///
@@ -34,6 +34,20 @@ fn grid_from(
     Ok(Arc::new(Grid::new(lower, upper, bins)?))
 }
 
+/// The centre of `ball_probability`, checked with its radius (a finite
+/// `radius ≥ 0`, a finite centre of `d` coordinates).
+fn ball_arg(centre: &Bound<'_, PyAny>, radius: f64, d: usize) -> PyResultOf<Vec<f64>> {
+    if !(radius.is_finite() && radius >= 0.0) {
+        return Err(ConfigError::new_err(format!(
+            "radius: need a finite radius ≥ 0, got {radius}"
+        ))
+        .into());
+    }
+    let c = read_vector(centre, "centre", Some(d))?;
+    slag_core::error::check_finite("centre", &c)?;
+    Ok(c)
+}
+
 #[pymethods]
 impl HistogramBelief {
     /// Args:
@@ -46,17 +60,16 @@ impl HistogramBelief {
     fn new(
         lower: &Bound<'_, PyAny>,
         upper: &Bound<'_, PyAny>,
-        bins: Vec<usize>,
+        #[pyo3(from_py_with = bins_arg)] bins: Vec<usize>,
         probabilities: Option<&Bound<'_, PyAny>>,
         log_density: Option<&Bound<'_, PyAny>>,
     ) -> PyResultOf<Self> {
         let grid = grid_from(lower, upper, bins.clone())?;
         let inner = match (probabilities, log_density) {
             (Some(_), Some(_)) => {
-                return Err(crate::errors::ConfigError::new_err(
-                    "give probabilities or log_density, not both",
-                )
-                .into());
+                return Err(
+                    ConfigError::new_err("give probabilities or log_density, not both").into(),
+                );
             }
             (Some(p), None) => {
                 let a = read_array(p, "probabilities")?;
@@ -87,7 +100,7 @@ impl HistogramBelief {
         _cls: &Bound<'_, PyType>,
         lower: &Bound<'_, PyAny>,
         upper: &Bound<'_, PyAny>,
-        bins: Vec<usize>,
+        #[pyo3(from_py_with = bins_arg)] bins: Vec<usize>,
         log_probabilities: &Bound<'_, PyAny>,
     ) -> PyResultOf<Self> {
         let grid = grid_from(lower, upper, bins)?;
@@ -169,8 +182,12 @@ impl HistogramBelief {
     }
 
     /// The probability within Euclidean distance `radius` of `centre`.
-    fn ball_probability(&self, centre: &Bound<'_, PyAny>, radius: f64) -> PyResult<f64> {
-        let c = read_vector(centre, "centre", Some(self.inner.dim()))?;
+    ///
+    /// Raises:
+    ///     ConfigError: `radius` is negative or not finite.
+    ///     NonFiniteError: `centre` holds NaN or infinity.
+    fn ball_probability(&self, centre: &Bound<'_, PyAny>, radius: f64) -> PyResultOf<f64> {
+        let c = ball_arg(centre, radius, self.inner.dim())?;
         Ok(self.inner.ball_probability(&c, radius))
     }
 
@@ -218,7 +235,7 @@ impl ParticleBelief {
     #[pyo3(signature = (particles, *, seed = 0, log_weights = None))]
     fn new(
         particles: &Bound<'_, PyAny>,
-        seed: u64,
+        #[pyo3(from_py_with = seed_arg)] seed: u64,
         log_weights: Option<&Bound<'_, PyAny>>,
     ) -> PyResultOf<Self> {
         let (values, n, d) = read_matrix(particles, "particles", None, None)?;
@@ -264,8 +281,12 @@ impl ParticleBelief {
     }
 
     /// The probability within Euclidean distance `radius` of `centre`.
-    fn ball_probability(&self, centre: &Bound<'_, PyAny>, radius: f64) -> PyResult<f64> {
-        let c = read_vector(centre, "centre", Some(self.inner.dim()))?;
+    ///
+    /// Raises:
+    ///     ConfigError: `radius` is negative or not finite.
+    ///     NonFiniteError: `centre` holds NaN or infinity.
+    fn ball_probability(&self, centre: &Bound<'_, PyAny>, radius: f64) -> PyResultOf<f64> {
+        let c = ball_arg(centre, radius, self.inner.dim())?;
         Ok(self.inner.ball_probability(&c, radius))
     }
 

@@ -5,7 +5,7 @@ use numpy::{
     PyArray1, PyArrayDescrMethods, PyArrayDyn, PyArrayMethods, PyUntypedArray,
     PyUntypedArrayMethods,
 };
-use pyo3::exceptions::PyTypeError;
+use pyo3::exceptions::{PyOverflowError, PyTypeError};
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
 
@@ -98,6 +98,91 @@ pub fn read_matrix(
         )));
     }
     Ok((a.values, a.shape[0], a.shape[1]))
+}
+
+/// Reads a non-negative integer argument (a seed, a count): a Python int or
+/// anything with `__index__` (a numpy integer). A negative value, or one
+/// too large for `T`, is a [`ConfigError`] naming `what`; a value that is
+/// not an integer, a `TypeError` naming it.
+pub fn non_negative<T: TryFrom<u64>>(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<T> {
+    let py = obj.py();
+    let shown = || {
+        obj.repr()
+            .map_or_else(|_| "?".to_string(), |r| r.to_string())
+    };
+    let too_large = || {
+        ConfigError::new_err(format!(
+            "{what}: need a non-negative integer below 2**{}, got {}",
+            8 * std::mem::size_of::<T>(),
+            shown()
+        ))
+    };
+    match obj.extract::<u64>() {
+        Ok(v) => T::try_from(v).map_err(|_| too_large()),
+        Err(e) if e.is_instance_of::<PyOverflowError>(py) => {
+            if obj.lt(0).unwrap_or(false) {
+                Err(ConfigError::new_err(format!(
+                    "{what}: need a non-negative integer, got {}",
+                    shown()
+                )))
+            } else {
+                Err(too_large())
+            }
+        }
+        Err(e) if e.is_instance_of::<PyTypeError>(py) => {
+            let kind = obj
+                .get_type()
+                .name()
+                .map_or_else(|_| "?".to_string(), |n| n.to_string());
+            Err(PyTypeError::new_err(format!(
+                "{what}: need a non-negative integer, got {kind}"
+            )))
+        }
+        Err(e) => Err(e),
+    }
+}
+
+/// Extractors for `#[pyo3(from_py_with = ...)]`: each reads one named
+/// non-negative integer argument by [`non_negative`].
+macro_rules! non_negative_args {
+    ($($name:ident: $t:ty = $what:literal;)*) => {
+        $(
+            #[doc = concat!("The `", $what, "` argument, a non-negative integer.")]
+            pub fn $name(obj: &Bound<'_, PyAny>) -> PyResult<$t> {
+                non_negative(obj, $what)
+            }
+        )*
+    };
+}
+
+non_negative_args! {
+    seed_arg: u64 = "seed";
+    trials_arg: u64 = "trials";
+    first_seed_arg: u64 = "first_seed";
+    jobs_arg: usize = "jobs";
+    horizon_arg: usize = "horizon";
+}
+
+/// The `bins` argument: a sequence of non-negative integers.
+pub fn bins_arg(obj: &Bound<'_, PyAny>) -> PyResult<Vec<usize>> {
+    if obj.is_instance_of::<PyString>() {
+        return Err(PyTypeError::new_err(
+            "bins: need a sequence of non-negative integers, got str",
+        ));
+    }
+    let items = obj.try_iter().map_err(|_| {
+        let kind = obj
+            .get_type()
+            .name()
+            .map_or_else(|_| "?".to_string(), |n| n.to_string());
+        PyTypeError::new_err(format!(
+            "bins: need a sequence of non-negative integers, got {kind}"
+        ))
+    })?;
+    items
+        .enumerate()
+        .map(|(i, item)| non_negative(&item?, &format!("bins[{i}]")))
+        .collect()
 }
 
 /// A 1-D float64 numpy array.

@@ -11,65 +11,30 @@
 //! └── SimulationError    the box world: no admissible scene, physics, file I/O
 //! ```
 //!
+//! `ConfigError`, `DimensionError` and `NonFiniteError` are also Python
+//! `ValueError`s. The classes live in `slag._errors` (Python), imported here.
+//!
 //! A Python exception raised inside a user callback travels through Rust as
 //! `slag_core::Error::Model` with the `PyErr` as its source and is re-raised
 //! as itself. The orphan rule forbids `impl From<slag_core::Error> for
 //! PyErr` here, so errors cross through the local [`Failure`] type.
 
-use pyo3::exceptions::PyException;
 use pyo3::prelude::*;
-use pyo3::{PyErr, create_exception};
+use pyo3::{PyErr, import_exception};
 use slag_core::Error as CoreError;
 use slag_sim::SimError;
 
-create_exception!(
-    slag,
-    SlagError,
-    PyException,
-    "The base of every error slag raises."
-);
-create_exception!(
-    slag,
-    ConfigError,
-    SlagError,
-    "A setting or argument is out of range, or a configuration does not parse."
-);
-create_exception!(
-    slag,
-    DimensionError,
-    SlagError,
-    "An array or model output has the wrong length or shape."
-);
-create_exception!(
-    slag,
-    NonFiniteError,
-    SlagError,
-    "NaN or infinity where a finite number is needed (model outputs, inputs)."
-);
-create_exception!(
-    slag,
-    ModelError,
-    SlagError,
-    "A user model failed other than by raising a Python exception."
-);
-create_exception!(
-    slag,
-    BeliefError,
-    SlagError,
-    "A belief is degenerate (no probability mass left)."
-);
-create_exception!(
-    slag,
-    SolverError,
-    SlagError,
-    "The QP solver broke down, or planning could not produce a plan."
-);
-create_exception!(
-    slag,
-    SimulationError,
-    SlagError,
-    "The box world failed: no admissible scene, physics, file I/O."
-);
+// The classes are defined in Python (`python/slag/_errors.py`) because the
+// three bad-input ones have two bases, `SlagError` and `ValueError`, which
+// `create_exception!` (one base) cannot express.
+import_exception!(slag._errors, SlagError);
+import_exception!(slag._errors, ConfigError);
+import_exception!(slag._errors, DimensionError);
+import_exception!(slag._errors, NonFiniteError);
+import_exception!(slag._errors, ModelError);
+import_exception!(slag._errors, BeliefError);
+import_exception!(slag._errors, SolverError);
+import_exception!(slag._errors, SimulationError);
 
 /// Any error on its way to Python: a Rust error of either library, a
 /// Python exception already raised, or a panic caught at the boundary.
@@ -173,6 +138,9 @@ pub fn guarded<T>(work: impl FnOnce() -> PyResultOf<T>) -> PyResultOf<T> {
 /// Adds the exception classes to the module.
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     let py = m.py();
+    // Imported here first so that a missing `slag._errors` is an
+    // ImportError now, not a panic when an error is first raised.
+    py.import("slag._errors")?;
     m.add("SlagError", py.get_type::<SlagError>())?;
     m.add("ConfigError", py.get_type::<ConfigError>())?;
     m.add("DimensionError", py.get_type::<DimensionError>())?;

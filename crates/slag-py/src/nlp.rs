@@ -299,6 +299,9 @@ pub fn minimize(
     if n == 0 {
         return Err(ConfigError::new_err("x0: need at least one variable").into());
     }
+    // Checked here, under the user's name for it (the solver calls it
+    // `y0`), and before any callback sees it.
+    slag_core::error::check_finite("x0", &x0)?;
     let (lower, upper) = match bounds {
         Some((lo, hi)) => (
             read_vector(&lo, "bounds[0] (lower)", Some(n))?,

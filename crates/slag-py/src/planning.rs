@@ -19,7 +19,8 @@ use slag_core::planner::{
 
 use crate::beliefs::{HistogramBelief, ParticleBelief};
 use crate::convert::{
-    array, read_matrix, read_vector, rows_array, settings_from, to_python, vector,
+    array, horizon_arg, read_matrix, read_vector, rows_array, seed_arg, settings_from, to_python,
+    vector,
 };
 use crate::errors::{ConfigError, DimensionError, PyResultOf, without_gil};
 use crate::models::{AnyModel, PyWorld};
@@ -181,7 +182,7 @@ pub fn solve_dirtran<'py>(
     py: Python<'py>,
     model: &Bound<'py, PyAny>,
     samples: &Bound<'py, PyAny>,
-    horizon: usize,
+    #[pyo3(from_py_with = horizon_arg)] horizon: usize,
     action_cost: f64,
     goal: bool,
     initial_actions: Option<&Bound<'py, PyAny>>,
@@ -286,8 +287,9 @@ where
 ///     belief: a `HistogramBelief` or `ParticleBelief` over the uncertain part.
 ///     known: the robot's known state, `(known_dim,)`.
 ///     settings: a dict of planner settings (`samples`, `horizon`, ...).
-///     seed: the sampling stream's seed.
-///     goal_radius, goal_probability: `r` and `ω` of `Θ`.
+///     seed: the sampling stream's seed (a non-negative integer).
+///     goal_radius, goal_probability: `r` (finite, `> 0`) and `ω`
+///         (`0 < ω ≤ 1`) of `Θ`.
 ///     static_world: the uncertain part never moves (skip process updates).
 ///     filter: a dict of particle-filter settings (particle beliefs), or
 ///         `{"skip_below": r}` (histogram beliefs: a measurement update
@@ -297,6 +299,12 @@ where
 /// Returns:
 ///     dict: the chosen solve (as `solve_dirtran`) plus `samples`,
 ///     `hypothesis`, `solves`, `nominal_goal_probability`.
+///
+/// Raises:
+///     ConfigError: a bad setting, `goal_radius`, `goal_probability` or
+///     `seed`. DimensionError: `known` or the belief does not fit the model.
+///     SolverError: no plan could be made. Any exception a model raises,
+///     as itself.
 #[pyfunction]
 #[pyo3(signature = (model, belief, known, *, settings = None, seed = 0, goal_radius = 0.01, goal_probability = 0.5, static_world = true, filter = None))]
 #[allow(clippy::too_many_arguments)]
@@ -306,7 +314,7 @@ pub fn create_plan<'py>(
     belief: &Bound<'py, PyAny>,
     known: &Bound<'py, PyAny>,
     settings: Option<&Bound<'py, PyAny>>,
-    seed: u64,
+    #[pyo3(from_py_with = seed_arg)] seed: u64,
     goal_radius: f64,
     goal_probability: f64,
     static_world: bool,
@@ -491,7 +499,7 @@ where
 ///         `(known, z)` or a list of such pairs.
 ///     settings: a dict of controller settings (`goal_radius`,
 ///         `goal_probability`, `divergence`, `max_updates`, `planner`, ...).
-///     seed: the planner's sampling stream.
+///     seed: the planner's sampling stream (a non-negative integer).
 ///     static_world: the uncertain part never moves.
 ///     filter: a dict of particle-filter settings (particle beliefs), or
 ///         `{"skip_below": r}` (histogram beliefs: a measurement update
@@ -510,6 +518,11 @@ where
 ///     final one), `plans` (dicts as `create_plan`'s, with `end` and
 ///     `steps_executed`) and per-update arrays `known`, `z`, `action`,
 ///     `theta`, `mode`, `plan`, `step`.
+///
+/// Raises:
+///     ConfigError: a bad setting or `seed`. DimensionError: the belief
+///     does not fit the model. SolverError: no plan could be made. Any
+///     exception a model, `world` or `on_update` raises, as itself.
 #[pyfunction]
 #[pyo3(signature = (model, belief, world, *, settings = None, seed = 0, static_world = true, filter = None, on_update = None))]
 #[allow(clippy::too_many_arguments)]
@@ -519,7 +532,7 @@ pub fn run_controller<'py>(
     belief: &Bound<'py, PyAny>,
     world: &Bound<'py, PyAny>,
     settings: Option<&Bound<'py, PyAny>>,
-    seed: u64,
+    #[pyo3(from_py_with = seed_arg)] seed: u64,
     static_world: bool,
     filter: Option<&Bound<'py, PyAny>>,
     on_update: Option<&Bound<'py, PyAny>>,

@@ -16,7 +16,10 @@ use slag_sim::trial::{
     TrialConfig, TrialResult as SimTrialResult, TrialSummary, run_trial as sim_run_trial,
 };
 
-use crate::convert::{from_toml, rows_array, to_python, to_toml, vector};
+use crate::convert::{
+    first_seed_arg, from_toml, jobs_arg, rows_array, seed_arg, to_python, to_toml, trials_arg,
+    vector,
+};
 use crate::errors::{
     ConfigError, DimensionError, Failure, PyResultOf, SlagError, guarded, without_gil,
 };
@@ -82,15 +85,13 @@ impl Config {
     /// A configuration from a TOML file (a patch over the defaults).
     ///
     /// Raises:
-    ///     ConfigError: as for `Config(patch)`; OSError: the file cannot be read.
+    ///     ConfigError: as for `Config(patch)`, or the file is not UTF-8 text.
+    ///     OSError: the file cannot be read, as `open()` raises it (not a
+    ///         `SlagError`): `FileNotFoundError`, `PermissionError`,
+    ///         `IsADirectoryError`, ..., with `filename` set.
     #[classmethod]
-    fn load(_cls: &Bound<'_, PyType>, path: PathBuf) -> PyResultOf<Self> {
-        let text = std::fs::read_to_string(&path).map_err(|e| {
-            Failure::Py(pyo3::exceptions::PyOSError::new_err(format!(
-                "cannot read {}: {e}",
-                path.display()
-            )))
-        })?;
+    fn load(cls: &Bound<'_, PyType>, path: PathBuf) -> PyResultOf<Self> {
+        let text = std::fs::read_to_string(&path).map_err(|e| read_error(cls.py(), &path, e))?;
         parse_toml(&text).map_err(|e| match e {
             Failure::Sim(s) => {
                 Failure::Py(ConfigError::new_err(format!("in {}: {s}", path.display())))
@@ -136,7 +137,28 @@ impl Config {
     }
 }
 
-/// `config` as given to a function: a `Config`, a dict patch, or `None`.
+/// The error for a configuration file that cannot be read: the `OSError`
+/// subclass Python's `open()` would raise (`OSError(errno, strerror,
+/// filename)` picks it), or a `ConfigError` for text that is not UTF-8.
+fn read_error(py: Python<'_>, path: &std::path::Path, e: std::io::Error) -> Failure {
+    if e.kind() == std::io::ErrorKind::InvalidData {
+        return ConfigError::new_err(format!("in {}: not UTF-8 text ({e})", path.display())).into();
+    }
+    let Some(errno) = e.raw_os_error() else {
+        return pyo3::exceptions::PyOSError::new_err(format!(
+            "cannot read {}: {e}",
+            path.display()
+        ))
+        .into();
+    };
+    let strerror = py
+        .import("os")
+        .and_then(|os| os.call_method1("strerror", (errno,)))
+        .and_then(|s| s.extract::<String>())
+        .unwrap_or_else(|_| e.to_string());
+    pyo3::exceptions::PyOSError::new_err((errno, strerror, path.as_os_str().to_owned())).into()
+}
+
 /// The error for a configuration argument that is not a dict patch.
 fn not_a_patch(given: &Bound<'_, PyAny>) -> Failure {
     let kind = given
@@ -149,6 +171,7 @@ fn not_a_patch(given: &Bound<'_, PyAny>) -> Failure {
     .into()
 }
 
+/// `config` as given to a function: a `Config`, a dict patch, or `None`.
 fn config_arg(config: Option<&Bound<'_, PyAny>>) -> PyResultOf<TrialConfig> {
     match config {
         None => Ok(TrialConfig::default()),
@@ -551,21 +574,22 @@ impl TrialResult {
 ///
 /// Args:
 ///     config: a `Config`, a dict patch over the defaults, or `None`.
-///     seed: the trial's seed; the result is a pure function of config and seed.
+///     seed: the trial's seed, a non-negative integer; the result is a
+///         pure function of config and seed.
 ///     contingency: `"easy"` or `"hard"`.
 ///
 /// Returns:
 ///     TrialResult: traces, plans and summary.
 ///
 /// Raises:
-///     ConfigError: a bad configuration or contingency. SimulationError,
-///     SolverError: the trial failed.
+///     ConfigError: a bad configuration, seed or contingency.
+///     SimulationError, SolverError: the trial failed.
 #[pyfunction]
 #[pyo3(signature = (config = None, seed = 0, *, contingency = "easy"))]
 pub fn run_trial(
     py: Python<'_>,
     config: Option<&Bound<'_, PyAny>>,
-    seed: u64,
+    #[pyo3(from_py_with = seed_arg)] seed: u64,
     contingency: &str,
 ) -> PyResultOf<TrialResult> {
     let config = config_arg(config)?;
@@ -621,10 +645,10 @@ impl Progress for PyProgress {
 /// Args:
 ///     config: a `Config`, a dict patch, or `None`.
 ///     out: the output directory.
-///     trials: trials per contingency.
-///     first_seed: the first seed (0, the paper's experiment).
+///     trials: trials per contingency (at least 1).
+///     first_seed: the first seed (0, the paper's experiment; non-negative).
 ///     contingencies: names, in order.
-///     jobs: worker threads.
+///     jobs: worker threads (at least 1).
 ///     progress: `progress(summary: dict, cached: bool)` after each trial.
 ///
 /// Returns:
@@ -640,10 +664,10 @@ pub fn run_experiment<'py>(
     py: Python<'py>,
     config: Option<&Bound<'py, PyAny>>,
     out: PathBuf,
-    trials: u64,
-    first_seed: u64,
+    #[pyo3(from_py_with = trials_arg)] trials: u64,
+    #[pyo3(from_py_with = first_seed_arg)] first_seed: u64,
     contingencies: Vec<String>,
-    jobs: usize,
+    #[pyo3(from_py_with = jobs_arg)] jobs: usize,
     progress: Option<Py<PyAny>>,
 ) -> PyResultOf<Bound<'py, PyAny>> {
     let config = config_arg(config)?;

@@ -478,6 +478,13 @@ fn an_experiment_runs_the_seeds_from_its_first_seed() {
     };
     let err = run_experiment(&past, &Count::default()).unwrap_err();
     assert!(err.to_string().contains("first_seed"), "{err}");
+    // No trials is a plan that does nothing: an error, not an empty summary.
+    let none = ExperimentPlan {
+        trials: 0,
+        ..plan.clone()
+    };
+    let err = run_experiment(&none, &Count::default()).unwrap_err();
+    assert!(err.to_string().contains("trials"), "{err}");
     // The seeds may end at the last one, u64::MAX: accepted, the plan
     // fails on the next check instead (no worker), so that no trial runs.
     let last = ExperimentPlan {

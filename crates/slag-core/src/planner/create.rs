@@ -7,7 +7,7 @@ use crate::belief::{BayesFilter, Belief, Transition};
 use crate::error::{Error, Result, check_len};
 use crate::model::{Dynamics, Goal, Observation, StateLayout};
 use crate::planner::PlannerSettings;
-use crate::planner::settings::check_plan_size;
+use crate::planner::settings::{check_goal_set, check_plan_size};
 use crate::planner::solve::{DirTranRequest, DirTranSolution, solve_dirtran};
 
 /// Starting action sequences for the goal-directed solve, from the user's
@@ -269,6 +269,10 @@ where
     /// the flat-start trap in ALGORITHM.md §5). `initial_actions` start the
     /// goal-directed solve (e.g. the rest of the previous plan); zero motion
     /// when `None`. `with_nominal` forces the nominal beliefs to be computed.
+    /// `radius` (a finite `r > 0`) and `omega` (`0 < ω ≤ 1`) are checked as
+    /// [`ControllerSettings`](crate::planner::ControllerSettings)'s
+    /// `goal_radius` and `goal_probability`: an [`Error::InvalidArgument`]
+    /// naming those fields.
     pub fn create_plan(
         &self,
         belief: &F::Belief,
@@ -303,6 +307,7 @@ where
         with_nominal: bool,
         horizon: usize,
     ) -> Result<Plan<F::Belief>> {
+        check_goal_set(radius, omega)?;
         check_plan_size(samples.len(), horizon)?;
         let layout = self.dynamics.layout();
         let steps = horizon - 1;

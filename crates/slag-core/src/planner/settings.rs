@@ -284,6 +284,24 @@ impl Default for ControllerSettings {
     }
 }
 
+/// Checks the goal set `Θ(b, r, x_g) ≥ ω`'s parameters: a finite `r > 0`
+/// (`goal_radius`) and `0 < ω ≤ 1` (`goal_probability`).
+pub(crate) fn check_goal_set(radius: f64, omega: f64) -> Result<()> {
+    if !(radius.is_finite() && radius > 0.0) {
+        return Err(Error::invalid(
+            "goal_radius",
+            format!("need r > 0, got {radius}"),
+        ));
+    }
+    if !(omega > 0.0 && omega <= 1.0) {
+        return Err(Error::invalid(
+            "goal_probability",
+            format!("need 0 < ω ≤ 1, got {omega}"),
+        ));
+    }
+    Ok(())
+}
+
 impl ControllerSettings {
     /// Checks every field, naming the first bad one.
     pub fn validate(&self) -> Result<()> {
@@ -295,18 +313,7 @@ impl ControllerSettings {
             },
             other => other,
         })?;
-        if !(self.goal_radius.is_finite() && self.goal_radius > 0.0) {
-            return Err(Error::invalid(
-                "goal_radius",
-                format!("need r > 0, got {}", self.goal_radius),
-            ));
-        }
-        if !(self.goal_probability > 0.0 && self.goal_probability <= 1.0) {
-            return Err(Error::invalid(
-                "goal_probability",
-                format!("need 0 < ω ≤ 1, got {}", self.goal_probability),
-            ));
-        }
+        check_goal_set(self.goal_radius, self.goal_probability)?;
         match self.divergence {
             DivergenceTest::KlDivergence { threshold }
                 if !(threshold.is_finite() && threshold > 0.0) =>

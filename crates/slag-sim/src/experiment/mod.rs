@@ -102,7 +102,7 @@ pub struct ExperimentPlan {
     /// The contingencies, in order.
     pub contingencies: Vec<Contingency>,
     /// Seeds `first_seed..first_seed + trials` for each contingency (at
-    /// most [`MAX_TRIALS`]).
+    /// least 1, at most [`MAX_TRIALS`]).
     pub trials: u64,
     /// The first seed (0 for the paper's experiment; others run seeds a
     /// choice was not tuned on).
@@ -214,6 +214,12 @@ pub fn run_experiment(
     progress: &dyn Progress,
 ) -> Result<Vec<TrialSummary>, SimError> {
     plan.config.validate()?;
+    if plan.trials == 0 {
+        return Err(SimError::invalid_config(
+            "trials",
+            "need at least 1 per contingency, got 0",
+        ));
+    }
     if plan.trials > MAX_TRIALS {
         return Err(SimError::invalid_config(
             "trials",
