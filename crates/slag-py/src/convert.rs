@@ -100,6 +100,13 @@ pub fn read_matrix(
     Ok((a.values, a.shape[0], a.shape[1]))
 }
 
+/// The name of `obj`'s type, for error messages (`?` if it has none).
+pub fn type_name(obj: &Bound<'_, PyAny>) -> String {
+    obj.get_type()
+        .name()
+        .map_or_else(|_| "?".to_string(), |n| n.to_string())
+}
+
 /// Reads a non-negative integer argument (a seed, a count): a Python int or
 /// anything with `__index__` (a numpy integer). A negative value, or one
 /// too large for `T`, is a [`ConfigError`] naming `what`; a value that is
@@ -129,15 +136,10 @@ pub fn non_negative<T: TryFrom<u64>>(obj: &Bound<'_, PyAny>, what: &str) -> PyRe
                 Err(too_large())
             }
         }
-        Err(e) if e.is_instance_of::<PyTypeError>(py) => {
-            let kind = obj
-                .get_type()
-                .name()
-                .map_or_else(|_| "?".to_string(), |n| n.to_string());
-            Err(PyTypeError::new_err(format!(
-                "{what}: need a non-negative integer, got {kind}"
-            )))
-        }
+        Err(e) if e.is_instance_of::<PyTypeError>(py) => Err(PyTypeError::new_err(format!(
+            "{what}: need a non-negative integer, got {}",
+            type_name(obj)
+        ))),
         Err(e) => Err(e),
     }
 }
@@ -171,12 +173,9 @@ pub fn bins_arg(obj: &Bound<'_, PyAny>) -> PyResult<Vec<usize>> {
         ));
     }
     let items = obj.try_iter().map_err(|_| {
-        let kind = obj
-            .get_type()
-            .name()
-            .map_or_else(|_| "?".to_string(), |n| n.to_string());
         PyTypeError::new_err(format!(
-            "bins: need a sequence of non-negative integers, got {kind}"
+            "bins: need a sequence of non-negative integers, got {}",
+            type_name(obj)
         ))
     })?;
     items

@@ -18,7 +18,7 @@ use slag_sim::trial::{
 
 use crate::convert::{
     first_seed_arg, from_toml, jobs_arg, rows_array, seed_arg, to_python, to_toml, trials_arg,
-    vector,
+    type_name, vector,
 };
 use crate::errors::{
     ConfigError, DimensionError, Failure, PyResultOf, SlagError, guarded, without_gil,
@@ -161,12 +161,9 @@ fn read_error(py: Python<'_>, path: &std::path::Path, e: std::io::Error) -> Fail
 
 /// The error for a configuration argument that is not a dict patch.
 fn not_a_patch(given: &Bound<'_, PyAny>) -> Failure {
-    let kind = given
-        .get_type()
-        .name()
-        .map_or_else(|_| "?".to_string(), |n| n.to_string());
     ConfigError::new_err(format!(
-        "a configuration patch must be a dict (or a slag.Config), got {kind}"
+        "a configuration patch must be a dict (or a slag.Config), got {}",
+        type_name(given)
     ))
     .into()
 }
