@@ -1,4 +1,4 @@
-//! The cost of ALGORITHM.md §3 (`φ`, `Γ`, the weights and `J`) against values
+//! The cost of docs/spec/ALGORITHM.md §3 (`φ`, `Γ`, the weights and `J`) against values
 //! computed by hand from the formulas, independently of the library's code.
 
 #![allow(clippy::unwrap_used)] // tests fail loudly by design

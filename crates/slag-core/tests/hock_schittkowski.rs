@@ -60,8 +60,8 @@ impl NonlinearProgram for Hs6 {
     }
     fn equality_jacobian(&self, y: &[f64]) -> R<SparseMatrix> {
         let mut j = SparseMatrix::new(1, 2);
-        j.push(0, 0, -20.0 * y[0]);
-        j.push(0, 1, 10.0);
+        j.push(0, 0, -20.0 * y[0])?;
+        j.push(0, 1, 10.0)?;
         Ok(j)
     }
 }
@@ -89,8 +89,8 @@ impl NonlinearProgram for Hs7 {
     }
     fn equality_jacobian(&self, y: &[f64]) -> R<SparseMatrix> {
         let mut j = SparseMatrix::new(1, 2);
-        j.push(0, 0, 4.0 * y[0] * (1.0 + y[0] * y[0]));
-        j.push(0, 1, 2.0 * y[1]);
+        j.push(0, 0, 4.0 * y[0] * (1.0 + y[0] * y[0]))?;
+        j.push(0, 1, 2.0 * y[1])?;
         Ok(j)
     }
 }
@@ -131,16 +131,16 @@ impl NonlinearProgram for Hs71 {
     fn equality_jacobian(&self, x: &[f64]) -> R<SparseMatrix> {
         let mut j = SparseMatrix::new(1, 4);
         for (i, v) in x.iter().enumerate() {
-            j.push(0, i, 2.0 * v);
+            j.push(0, i, 2.0 * v)?;
         }
         Ok(j)
     }
     fn inequality_jacobian(&self, x: &[f64]) -> R<SparseMatrix> {
         let mut j = SparseMatrix::new(1, 4);
-        j.push(0, 0, -x[1] * x[2] * x[3]);
-        j.push(0, 1, -x[0] * x[2] * x[3]);
-        j.push(0, 2, -x[0] * x[1] * x[3]);
-        j.push(0, 3, -x[0] * x[1] * x[2]);
+        j.push(0, 0, -x[1] * x[2] * x[3])?;
+        j.push(0, 1, -x[0] * x[2] * x[3])?;
+        j.push(0, 2, -x[0] * x[1] * x[3])?;
+        j.push(0, 3, -x[0] * x[1] * x[2])?;
         Ok(j)
     }
 }
@@ -199,9 +199,9 @@ impl NonlinearProgram for Hs35 {
     }
     fn inequality_jacobian(&self, _x: &[f64]) -> R<SparseMatrix> {
         let mut j = SparseMatrix::new(1, 3);
-        j.push(0, 0, 1.0);
-        j.push(0, 1, 1.0);
-        j.push(0, 2, 2.0);
+        j.push(0, 0, 1.0)?;
+        j.push(0, 1, 1.0)?;
+        j.push(0, 2, 2.0)?;
         Ok(j)
     }
     fn objective_hessian(&self, _x: &[f64]) -> R<Option<SparseMatrix>> {
@@ -219,7 +219,7 @@ impl NonlinearProgram for Hs35 {
             (0, 2, 2.0),
             (2, 0, 2.0),
         ] {
-            h.push(r, c, v);
+            h.push(r, c, v)?;
         }
         Ok(Some(h))
     }
@@ -251,8 +251,8 @@ impl NonlinearProgram for Hs21 {
     }
     fn inequality_jacobian(&self, _x: &[f64]) -> R<SparseMatrix> {
         let mut j = SparseMatrix::new(1, 2);
-        j.push(0, 0, -10.0);
-        j.push(0, 1, 1.0);
+        j.push(0, 0, -10.0)?;
+        j.push(0, 1, 1.0)?;
         Ok(j)
     }
 }
@@ -284,7 +284,7 @@ impl NonlinearProgram for SmallLp {
     fn inequality_jacobian(&self, _x: &[f64]) -> R<SparseMatrix> {
         let mut j = SparseMatrix::new(2, 2);
         for (r, c, v) in [(0, 0, 1.0), (0, 1, 2.0), (1, 0, 3.0), (1, 1, 1.0)] {
-            j.push(r, c, v);
+            j.push(r, c, v)?;
         }
         Ok(j)
     }
@@ -450,7 +450,7 @@ impl NonlinearProgram for Broken {
     }
     fn equality_jacobian(&self, _y: &[f64]) -> R<SparseMatrix> {
         let mut j = SparseMatrix::new(1, 2);
-        j.push(0, 5, 1.0);
+        j.push(0, 5, 1.0)?;
         Ok(j)
     }
 }
@@ -511,11 +511,11 @@ impl NonlinearProgram for Contradiction {
     fn equality_jacobian(&self, y: &[f64]) -> R<SparseMatrix> {
         let mut j = SparseMatrix::new(self.num_equalities(), 2);
         if self.quadratic {
-            j.push(0, 0, 2.0 * y[0]);
+            j.push(0, 0, 2.0 * y[0])?;
         } else {
             for r in 0..2 {
-                j.push(r, 0, 1.0);
-                j.push(r, 1, 1.0);
+                j.push(r, 0, 1.0)?;
+                j.push(r, 1, 1.0)?;
             }
         }
         Ok(j)
@@ -714,13 +714,13 @@ impl NonlinearProgram for Pendulum {
             SparseMatrix::with_capacity(2 * self.steps, self.num_variables(), 7 * self.steps);
         for k in 0..self.steps {
             let th = y[Self::theta(k)];
-            j.push(2 * k, Self::theta(k + 1), 1.0);
-            j.push(2 * k, Self::theta(k), -1.0);
-            j.push(2 * k, Self::omega(k), -H);
-            j.push(2 * k + 1, Self::omega(k + 1), 1.0);
-            j.push(2 * k + 1, Self::theta(k), 2.0 * H * th.cos());
-            j.push(2 * k + 1, Self::omega(k), -1.0 + 0.5 * H);
-            j.push(2 * k + 1, Self::torque(k), -H);
+            j.push(2 * k, Self::theta(k + 1), 1.0)?;
+            j.push(2 * k, Self::theta(k), -1.0)?;
+            j.push(2 * k, Self::omega(k), -H)?;
+            j.push(2 * k + 1, Self::omega(k + 1), 1.0)?;
+            j.push(2 * k + 1, Self::theta(k), 2.0 * H * th.cos())?;
+            j.push(2 * k + 1, Self::omega(k), -1.0 + 0.5 * H)?;
+            j.push(2 * k + 1, Self::torque(k), -H)?;
         }
         Ok(j)
     }
@@ -728,10 +728,10 @@ impl NonlinearProgram for Pendulum {
         let t = self.steps;
         let mut h = SparseMatrix::with_capacity(self.num_variables(), self.num_variables(), t + 2);
         for k in 0..t {
-            h.push(Self::torque(k), Self::torque(k), 2.0 * H);
+            h.push(Self::torque(k), Self::torque(k), 2.0 * H)?;
         }
-        h.push(Self::theta(t), Self::theta(t), 200.0);
-        h.push(Self::omega(t), Self::omega(t), 200.0);
+        h.push(Self::theta(t), Self::theta(t), 200.0)?;
+        h.push(Self::omega(t), Self::omega(t), 200.0)?;
         Ok(Some(h))
     }
 }

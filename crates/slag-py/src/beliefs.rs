@@ -188,7 +188,7 @@ impl HistogramBelief {
     ///     NonFiniteError: `centre` holds NaN or infinity.
     fn ball_probability(&self, centre: &Bound<'_, PyAny>, radius: f64) -> PyResultOf<f64> {
         let c = ball_arg(centre, radius, self.inner.dim())?;
-        Ok(self.inner.ball_probability(&c, radius))
+        Ok(self.inner.ball_probability(&c, radius)?)
     }
 
     fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<Reduced<'py>> {
@@ -287,7 +287,7 @@ impl ParticleBelief {
     ///     NonFiniteError: `centre` holds NaN or infinity.
     fn ball_probability(&self, centre: &Bound<'_, PyAny>, radius: f64) -> PyResultOf<f64> {
         let c = ball_arg(centre, radius, self.inner.dim())?;
-        Ok(self.inner.ball_probability(&c, radius))
+        Ok(self.inner.ball_probability(&c, radius)?)
     }
 
     fn __len__(&self) -> usize {

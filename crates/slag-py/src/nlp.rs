@@ -58,7 +58,8 @@ pub(crate) fn read_sparse(
                     "{what}: indices must be non-negative integers, got ({ri}, {ci})"
                 )));
             }
-            m.push(*ri as usize, *ci as usize, *vi);
+            m.push(*ri as usize, *ci as usize, *vi)
+                .map_err(|e| DimensionError::new_err(format!("{what}: {e}")))?;
         }
         return Ok(m);
     }
@@ -74,7 +75,8 @@ pub(crate) fn read_sparse(
     let mut m = SparseMatrix::with_capacity(rows, cols, rows * cols);
     for (k, v) in a.values.iter().enumerate() {
         if *v != 0.0 {
-            m.push(k / cols, k % cols, *v);
+            m.push(k / cols, k % cols, *v)
+                .map_err(|e| DimensionError::new_err(format!("{what}: {e}")))?;
         }
     }
     Ok(m)

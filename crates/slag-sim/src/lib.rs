@@ -3,7 +3,7 @@
 //! The physical world of the SLAG two-box scenario: a robot with a wrist
 //! laser must put its paddle tip on the front-left corner of a box (the
 //! *target*) while a second box (the *occluder*) may hide that corner.
-//! See `shared/spec/SCENARIO.md` for the scenario.
+//! See `docs/spec/SCENARIO.md` for the scenario.
 //!
 //! * [`config`]: [`ScenarioConfig`], TOML-friendly settings with a
 //!   `validate()` that names the bad field.

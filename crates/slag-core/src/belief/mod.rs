@@ -21,11 +21,12 @@ pub use grid::{Grid, MAX_GRID_CELLS};
 pub use histogram::{HistogramBelief, HistogramFilter, KL_LOG_FLOOR, PROCESS_RELATIVE_FLOOR};
 pub use particle::{ParticleBelief, ParticleFilter, ParticleFilterSettings};
 pub use tracking::{GaussianTracking, TrackingModel, Transition};
+pub use weights::MAX_BELIEF_SAMPLES;
 
 use nalgebra::DVector;
 use rand::RngCore;
 
-use crate::error::Result;
+use crate::error::{Error, Result, check_finite, check_len};
 
 /// A probability distribution over the uncertain part of the state.
 ///
@@ -40,8 +41,8 @@ pub trait Belief: Clone {
     /// `count` states drawn from the belief among those whose density is at
     /// least `min_relative_density` times the mode's (`0 < ε ≤ 1`), with at
     /// least one state distinct from the mode whenever the belief has one
-    /// above the threshold. Errors if `count == 0` or the threshold is out
-    /// of range.
+    /// above the threshold. Errors if `count == 0`, `count >`
+    /// [`MAX_BELIEF_SAMPLES`] or the threshold is out of range.
     fn sample(
         &self,
         count: usize,
@@ -53,28 +54,51 @@ pub trait Belief: Clone {
     /// comparable (different grids, dimensions).
     fn kl_divergence(&self, other: &Self) -> Result<f64>;
 
-    /// The probability mass of the states for which `inside` holds.
+    /// The probability mass of the states for which `inside` holds: a sum
+    /// of probabilities that add up to 1 up to rounding, so it may exceed 1
+    /// by a few ulps ([`Belief::ball_probability`] and
+    /// [`goal_probability`](crate::planner::goal_probability) clamp it).
     fn mass_where(&self, inside: &mut dyn FnMut(&[f64]) -> bool) -> f64;
 
     /// The probability of the state being within Euclidean distance `radius`
     /// of `centre` (the paper's `Θ` when the goal is a point of the
-    /// uncertain space).
-    fn ball_probability(&self, centre: &[f64], radius: f64) -> f64 {
+    /// uncertain space), in `[0, 1]`: the [`Belief::mass_where`] of the
+    /// ball, clamped to `[0, 1]` so that rounding in the sum never makes it
+    /// exceed 1. Errors if `centre` does not have [`Belief::dim`]
+    /// coordinates (an [`Error::DimensionMismatch`]) or holds NaN or an
+    /// infinity (an [`Error::NonFinite`]), or `radius` is not a finite
+    /// number `≥ 0` (an [`Error::InvalidArgument`]).
+    fn ball_probability(&self, centre: &[f64], radius: f64) -> Result<f64> {
+        check_len(
+            "centre (one coordinate per belief dimension)",
+            self.dim(),
+            centre.len(),
+        )?;
+        check_finite("centre", centre)?;
+        if !(radius.is_finite() && radius >= 0.0) {
+            return Err(Error::invalid(
+                "radius",
+                format!("need a finite radius ≥ 0, got {radius}"),
+            ));
+        }
         let r2 = radius * radius;
-        self.mass_where(&mut |x| {
+        let mass = self.mass_where(&mut |x| {
             x.iter()
                 .zip(centre)
                 .map(|(a, b)| (a - b) * (a - b))
                 .sum::<f64>()
                 <= r2
-        })
+        });
+        Ok(mass.clamp(0.0, 1.0))
     }
 
     /// The ratio between the probability of the state `hypothesis` and that
     /// of the most probable state distinct from it (for a histogram: bins;
     /// `∞` when nothing else has mass). Below 1, the belief has moved its
-    /// mode away from the hypothesis.
-    fn hypothesis_ratio(&self, hypothesis: &[f64]) -> f64;
+    /// mode away from the hypothesis. Errors if `hypothesis` does not have
+    /// [`Belief::dim`] coordinates (an [`Error::DimensionMismatch`]) or holds
+    /// NaN or an infinity (an [`Error::NonFinite`]).
+    fn hypothesis_ratio(&self, hypothesis: &[f64]) -> Result<f64>;
 }
 
 /// A Bayes filter: the update `b_{t+1} = G(b_t, u_t, z_{t+1})`.

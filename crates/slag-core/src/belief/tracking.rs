@@ -58,7 +58,10 @@ pub trait TrackingModel {
     /// `log p(z | known, states[i])` for a batch of uncertain states stored
     /// row-major in `states` (`out.len()` rows of `layout().uncertain`
     /// values). Override when a vectorised form is much faster; the default
-    /// calls [`TrackingModel::log_likelihood`] per state.
+    /// calls [`TrackingModel::log_likelihood`] per state, and errors if the
+    /// layout has no uncertain component (an [`Error::InvalidArgument`]) or
+    /// `states` does not hold `out.len()` rows (an
+    /// [`Error::DimensionMismatch`]).
     fn log_likelihood_batch(
         &self,
         known: &[f64],
@@ -67,6 +70,15 @@ pub trait TrackingModel {
         out: &mut [f64],
     ) -> Result<()> {
         let d = self.layout().uncertain;
+        check_uncertain(d)?;
+        let values = out.len().checked_mul(d).ok_or_else(|| {
+            Error::invalid("out", "out.len() × the uncertain dimension overflows")
+        })?;
+        check_len(
+            "states (out.len() rows of layout().uncertain values)",
+            values,
+            states.len(),
+        )?;
         for (row, o) in states.chunks_exact(d).zip(out.iter_mut()) {
             *o = self.log_likelihood(known, row, z)?;
         }
@@ -132,6 +144,19 @@ pub trait TrackingModel {
     }
 }
 
+/// Errors unless a layout's uncertain dimension `d` is at least 1: a belief
+/// (and so a filter) is over the uncertain part, which must not be empty.
+pub(crate) fn check_uncertain(d: usize) -> Result<()> {
+    if d == 0 {
+        Err(Error::invalid(
+            "layout uncertain",
+            "the tracking model's state layout has no uncertain component (need uncertain ≥ 1)",
+        ))
+    } else {
+        Ok(())
+    }
+}
+
 /// A [`TrackingModel`] built from planning models: the likelihood is the
 /// Gaussian `N(z; h(x), Q)` of an [`Observation`], and the world moves as the
 /// uncertain part of a [`Dynamics`] says.
@@ -146,10 +171,12 @@ pub struct GaussianTracking<D, O> {
 }
 
 impl<D: Dynamics, O: Observation> GaussianTracking<D, O> {
-    /// Builds the model, checking that `Q` is positive definite. With
+    /// Builds the model, checking that `Q` is positive definite and that
+    /// the dynamics' layout has an uncertain part (`uncertain ≥ 1`). With
     /// `static_world = true` the process update is skipped (the uncertain
     /// part never moves, as in the step-edge domain).
     pub fn new(dynamics: D, observation: O, static_world: bool) -> Result<Self> {
+        check_uncertain(dynamics.layout().uncertain)?;
         let p = observation.observation_dim();
         let q = observation.noise_covariance();
         validate_covariance("observation noise covariance Q", &q, p)?;

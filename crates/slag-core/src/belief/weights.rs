@@ -97,10 +97,24 @@ pub(crate) fn add_and_normalise(
     Ok(())
 }
 
-/// Checks `count ≥ 1` and `0 < min_relative_density ≤ 1`.
+/// The most states one [`Belief::sample`](crate::belief::Belief::sample)
+/// call may draw (2²⁰ = 1 048 576). The draws are returned as one vector
+/// each; a larger count is refused as a typo (an
+/// [`Error::InvalidArgument`] naming `count`) rather than left to abort on
+/// allocation. A plan takes far fewer
+/// ([`MAX_SAMPLES`](crate::planner::MAX_SAMPLES)).
+pub const MAX_BELIEF_SAMPLES: usize = 1 << 20;
+
+/// Checks `1 ≤ count ≤ MAX_BELIEF_SAMPLES` and `0 < min_relative_density ≤ 1`.
 pub(crate) fn check_sample_args(count: usize, min_relative_density: f64) -> Result<()> {
     if count == 0 {
         return Err(Error::invalid("count", "need at least one sample"));
+    }
+    if count > MAX_BELIEF_SAMPLES {
+        return Err(Error::invalid(
+            "count",
+            format!("need at most {MAX_BELIEF_SAMPLES} samples, got {count}"),
+        ));
     }
     if !(min_relative_density > 0.0 && min_relative_density <= 1.0) {
         return Err(Error::invalid(
@@ -191,6 +205,8 @@ mod tests {
         assert!(check_sample_args(1, 1.5).is_err());
         assert!(check_sample_args(1, f64::NAN).is_err());
         assert!(check_sample_args(1, 1.0).is_ok());
+        assert!(check_sample_args(MAX_BELIEF_SAMPLES, 1.0).is_ok());
+        assert!(check_sample_args(MAX_BELIEF_SAMPLES + 1, 1.0).is_err());
         let (mut lw, mut w) = (vec![0.0, 0.0], vec![0.5, 0.5]);
         assert!(add_and_normalise(&mut lw, &[0.0, f64::NAN], &mut w, "t").is_err());
         assert!(add_and_normalise(&mut lw, &[f64::INFINITY, 0.0], &mut w, "t").is_err());

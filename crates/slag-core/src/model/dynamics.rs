@@ -47,16 +47,28 @@ impl ActionBounds {
         Ok(())
     }
 
-    /// `u` clipped into the bounds (bounds that [`ActionBounds::validate`]
-    /// would refuse do not panic: `lower > upper` gives `upper`, a NaN
-    /// bound is ignored).
-    pub fn clip(&self, u: &DVector<f64>) -> DVector<f64> {
-        DVector::from_iterator(
+    /// `u` clipped into the bounds. Bounds that [`ActionBounds::validate`]
+    /// would refuse for their values do not panic: `lower > upper` gives
+    /// `upper`, a NaN bound is ignored. Errors (a
+    /// [`Error::DimensionMismatch`]) if `lower` and `upper` differ in
+    /// length, or `u` has not one component per bound.
+    pub fn clip(&self, u: &DVector<f64>) -> Result<DVector<f64>> {
+        check_len(
+            "action upper bounds (one per lower bound)",
+            self.lower.len(),
+            self.upper.len(),
+        )?;
+        check_len(
+            "action (one component per action bound)",
+            self.lower.len(),
+            u.len(),
+        )?;
+        Ok(DVector::from_iterator(
             u.len(),
             u.iter()
                 .zip(self.lower.iter().zip(&self.upper))
                 .map(|(v, (lo, hi))| v.max(*lo).min(*hi)),
-        )
+        ))
     }
 }
 

@@ -155,20 +155,25 @@ impl Derivatives {
 
     /// The linearised constraints `(c + JΔ, g + GΔ)` for constant terms
     /// `(eq, ineq)`.
-    pub fn linearise(&self, eq: &[f64], ineq: &[f64], delta: &[f64]) -> (Vec<f64>, Vec<f64>) {
+    pub fn linearise(
+        &self,
+        eq: &[f64],
+        ineq: &[f64],
+        delta: &[f64],
+    ) -> Result<(Vec<f64>, Vec<f64>)> {
         let mut e = eq.to_vec();
-        self.eq_jac.mul_add(delta, &mut e);
+        self.eq_jac.mul_add(delta, &mut e)?;
         let mut i = ineq.to_vec();
-        self.ineq_jac.mul_add(delta, &mut i);
-        (e, i)
+        self.ineq_jac.mul_add(delta, &mut i)?;
+        Ok((e, i))
     }
 
     /// `∇f + Jᵀλ + Gᵀν`.
-    pub fn lagrangian_gradient(&self, eq_mult: &[f64], ineq_mult: &[f64]) -> Vec<f64> {
+    pub fn lagrangian_gradient(&self, eq_mult: &[f64], ineq_mult: &[f64]) -> Result<Vec<f64>> {
         let mut g = self.gradient.clone();
-        self.eq_jac.transpose_mul_add(eq_mult, &mut g);
-        self.ineq_jac.transpose_mul_add(ineq_mult, &mut g);
-        g
+        self.eq_jac.transpose_mul_add(eq_mult, &mut g)?;
+        self.ineq_jac.transpose_mul_add(ineq_mult, &mut g)?;
+        Ok(g)
     }
 }
 

@@ -74,16 +74,17 @@ impl HessianModel {
         new: &Derivatives,
         eq_mult: &[f64],
         ineq_mult: &[f64],
-    ) {
+    ) -> Result<()> {
         match self {
             HessianModel::Problem { .. } => {}
             HessianModel::Bfgs(bfgs) => {
-                let g_old = old.lagrangian_gradient(eq_mult, ineq_mult);
-                let g_new = new.lagrangian_gradient(eq_mult, ineq_mult);
+                let g_old = old.lagrangian_gradient(eq_mult, ineq_mult)?;
+                let g_new = new.lagrangian_gradient(eq_mult, ineq_mult)?;
                 let r: Vec<f64> = g_new.iter().zip(&g_old).map(|(a, b)| a - b).collect();
                 bfgs.update(s, &r);
             }
         }
+        Ok(())
     }
 }
 
@@ -133,11 +134,11 @@ mod tests {
     #[test]
     fn upper_triangle_sums_duplicates_and_drops_lower_entries() {
         let mut m = SparseMatrix::new(3, 3);
-        m.push(2, 2, 1.0);
-        m.push(0, 1, 2.0);
-        m.push(1, 0, 2.0); // lower: ignored
-        m.push(0, 0, 1.0);
-        m.push(0, 0, 3.0);
+        m.push(2, 2, 1.0).unwrap();
+        m.push(0, 1, 2.0).unwrap();
+        m.push(1, 0, 2.0).unwrap(); // lower: ignored
+        m.push(0, 0, 1.0).unwrap();
+        m.push(0, 0, 3.0).unwrap();
         let p = upper_triangle(&m, 0.5);
         assert_eq!(p.colptr, vec![0, 1, 3, 4]);
         assert_eq!(p.rowval, vec![0, 0, 1, 2]);

@@ -47,8 +47,8 @@ impl<P: NonlinearProgram + ?Sized> Run<'_, P> {
         let tiny_step = step_norm <= s.step_tolerance * (1.0 + inf_norm(&self.point.y));
         let loose = s.optimality_tolerance.sqrt();
         if feasible
-            && (self.kkt_satisfied(&step, s.optimality_tolerance)
-                || (tiny_step && !limited && self.kkt_satisfied(&step, loose)))
+            && (self.kkt_satisfied(&step, s.optimality_tolerance)?
+                || (tiny_step && !limited && self.kkt_satisfied(&step, loose)?))
         {
             self.record(v0_max, bx.radius, step_norm, f64::NAN, false, false);
             self.keep_multipliers(&step);
@@ -60,7 +60,7 @@ impl<P: NonlinearProgram + ?Sized> Run<'_, P> {
             if !feasible {
                 return Ok((!self.raise_penalty()).then_some(SqpStatus::Infeasible));
             }
-            if self.kkt_satisfied(&step, loose) {
+            if self.kkt_satisfied(&step, loose)? {
                 self.keep_multipliers(&step);
                 return Ok(Some(SqpStatus::Converged));
             }
@@ -122,7 +122,7 @@ impl<P: NonlinearProgram + ?Sized> Run<'_, P> {
         self.radius = radius.clamp(s.min_trust_radius, s.max_trust_radius);
         let tol = s.optimality_tolerance;
         Ok(self
-            .kkt_satisfied(&step, tol)
+            .kkt_satisfied(&step, tol)?
             .then_some(SqpStatus::Converged))
     }
 
@@ -193,7 +193,7 @@ impl<P: NonlinearProgram + ?Sized> Run<'_, P> {
             return Ok(Flow::Continue(None));
         }
         let minus: Vec<f64> = rejected.delta.iter().map(|d| -d).collect();
-        let (ce, ci) = self.derivs.linearise(&t.eq, &t.ineq, &minus);
+        let (ce, ci) = self.derivs.linearise(&t.eq, &t.ineq, &minus)?;
         let step = match self.solve_qp(&ce, &ci, bx)? {
             Flow::Continue(step) => step,
             Flow::Break(status) => return Ok(Flow::Break(status)),

@@ -47,8 +47,8 @@ use crate::nlp::SparseMatrix;
 ///     }
 ///     fn equality_jacobian(&self, y: &[f64]) -> slag_core::Result<SparseMatrix> {
 ///         let mut j = SparseMatrix::new(1, 2);
-///         j.push(0, 0, -20.0 * y[0]);
-///         j.push(0, 1, 10.0);
+///         j.push(0, 0, -20.0 * y[0])?;
+///         j.push(0, 1, 10.0)?;
 ///         Ok(j)
 ///     }
 /// }

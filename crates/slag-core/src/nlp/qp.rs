@@ -452,8 +452,8 @@ mod tests {
     #[test]
     fn equality_qp_with_exact_penalty() {
         let mut j = SparseMatrix::new(1, 2);
-        j.push(0, 0, 1.0);
-        j.push(0, 1, 1.0);
+        j.push(0, 0, 1.0).unwrap();
+        j.push(0, 1, 1.0).unwrap();
         let mut sub = Subproblem::new(
             identity(2),
             &[0.0, 0.0],
@@ -496,7 +496,7 @@ mod tests {
     #[test]
     fn inequality_qp() {
         let mut g = SparseMatrix::new(1, 2);
-        g.push(0, 0, 1.0);
+        g.push(0, 0, 1.0).unwrap();
         let mut sub = Subproblem::new(
             identity(2),
             &[-2.0, 0.0],

@@ -173,7 +173,7 @@ impl<'a, P: NonlinearProgram + ?Sized> Run<'a, P> {
     pub(super) fn accept(&mut self, next: Values, delta: &[f64], step: &QpStep) -> Result<()> {
         let derivs = Derivatives::evaluate(self.problem, &next.y)?;
         self.hessian
-            .update(delta, &self.derivs, &derivs, &step.eq_mult, &step.ineq_mult);
+            .update(delta, &self.derivs, &derivs, &step.eq_mult, &step.ineq_mult)?;
         self.point = next;
         self.derivs = derivs;
         self.sub = None;
@@ -193,14 +193,14 @@ impl<'a, P: NonlinearProgram + ?Sized> Run<'a, P> {
     /// active, so trust-region multipliers, or any a loosely solved QP
     /// made up, cannot fake stationarity: a pass certifies the point
     /// whatever the QP's accuracy.
-    pub(super) fn kkt_satisfied(&self, step: &QpStep, tol: f64) -> bool {
+    pub(super) fn kkt_satisfied(&self, step: &QpStep, tol: f64) -> Result<bool> {
         let ctol = self.s.constraint_tolerance;
         if self.point.violation_max() > ctol {
-            return false;
+            return Ok(false);
         }
         let mut grad = self
             .derivs
-            .lagrangian_gradient(&step.eq_mult, &step.ineq_mult);
+            .lagrangian_gradient(&step.eq_mult, &step.ineq_mult)?;
         let b = &self.bounds;
         let bounds = b.lower.iter().zip(&b.upper).zip(&b.fixed);
         for (((g, &z), &y), ((&lo, &hi), &fixed)) in grad
@@ -222,7 +222,7 @@ impl<'a, P: NonlinearProgram + ?Sized> Run<'a, P> {
             .iter()
             .zip(&step.ineq_mult)
             .fold(0.0_f64, |m, (g, v)| m.max((g * v).abs()));
-        inf_norm(&grad) <= tol * scale && complementarity <= tol * scale
+        Ok(inf_norm(&grad) <= tol * scale && complementarity <= tol * scale)
     }
 
     pub(super) fn record(

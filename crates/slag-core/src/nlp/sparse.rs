@@ -1,6 +1,6 @@
 //! A small coordinate-format sparse matrix for constraint Jacobians and Hessians.
 
-use crate::error::{Error, Result};
+use crate::error::{Error, Result, check_len};
 
 /// A sparse matrix in coordinate (triplet) form. Duplicate entries are summed.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -29,10 +29,26 @@ impl SparseMatrix {
         }
     }
 
-    /// Adds `value` at `(row, col)`. Out-of-range indices are caught by
-    /// [`SparseMatrix::validate`], which the solver calls.
-    pub fn push(&mut self, row: usize, col: usize, value: f64) {
+    /// Adds `value` at `(row, col)`. Errors (an [`Error::InvalidArgument`]
+    /// naming `row` or `col`) if the index is outside the matrix; the value's
+    /// finiteness is checked by [`SparseMatrix::validate`], which the solver
+    /// calls.
+    pub fn push(&mut self, row: usize, col: usize, value: f64) -> Result<()> {
+        let (rows, cols) = (self.rows, self.cols);
+        if row >= rows {
+            return Err(Error::invalid(
+                "row",
+                format!("entry ({row}, {col}) outside a {rows} × {cols} sparse matrix"),
+            ));
+        }
+        if col >= cols {
+            return Err(Error::invalid(
+                "col",
+                format!("entry ({row}, {col}) outside a {rows} × {cols} sparse matrix"),
+            ));
+        }
         self.entries.push((row, col, value));
+        Ok(())
     }
 
     /// Number of rows.
@@ -77,21 +93,30 @@ impl SparseMatrix {
         Ok(())
     }
 
-    /// `y += A x`.
-    pub fn mul_add(&self, x: &[f64], y: &mut [f64]) {
+    /// `y += A x`. Errors (an [`Error::DimensionMismatch`]) unless `x` has
+    /// one value per column and `y` one per row.
+    pub fn mul_add(&self, x: &[f64], y: &mut [f64]) -> Result<()> {
+        check_len("x (one value per column)", self.cols, x.len())?;
+        check_len("y (one value per row)", self.rows, y.len())?;
         for &(r, c, v) in &self.entries {
             y[r] += v * x[c];
         }
+        Ok(())
     }
 
-    /// `y += Aᵀ x`.
-    pub fn transpose_mul_add(&self, x: &[f64], y: &mut [f64]) {
+    /// `y += Aᵀ x`. Errors (an [`Error::DimensionMismatch`]) unless `x` has
+    /// one value per row and `y` one per column.
+    pub fn transpose_mul_add(&self, x: &[f64], y: &mut [f64]) -> Result<()> {
+        check_len("x (one value per row)", self.rows, x.len())?;
+        check_len("y (one value per column)", self.cols, y.len())?;
         for &(r, c, v) in &self.entries {
             y[c] += v * x[r];
         }
+        Ok(())
     }
 
-    /// The dense form, row-major (for tests and small problems).
+    /// The dense form (for tests and small problems). Every entry is inside
+    /// the shape ([`SparseMatrix::push`] refuses others).
     pub fn to_dense(&self) -> nalgebra::DMatrix<f64> {
         let mut m = nalgebra::DMatrix::zeros(self.rows, self.cols);
         for &(r, c, v) in &self.entries {

@@ -1,4 +1,4 @@
-//! The ℓ1-penalty trust-region SQP solver (ALGORITHM.md §5).
+//! The ℓ1-penalty trust-region SQP solver (docs/spec/ALGORITHM.md §5).
 //!
 //! Each iteration, at the point `y` with penalty `μ` and radius `δ`:
 //!

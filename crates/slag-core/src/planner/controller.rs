@@ -1,4 +1,4 @@
-//! The re-planning controller (ALGORITHM.md §7, the paper's Algorithm 1).
+//! The re-planning controller (docs/spec/ALGORITHM.md §7, the paper's Algorithm 1).
 
 use nalgebra::DVector;
 use rand::RngCore;
@@ -147,6 +147,7 @@ where
         let with_kl = matches!(s.divergence, DivergenceTest::KlDivergence { .. });
         let mut known = world.known_state();
         check_len("world known state", layout.known, known.len())?;
+        check_finite("world known state", known.as_slice())?;
         let mut theta = self.theta(&belief, known.as_slice())?;
         let mut updates = 0;
         let mut plan_ends = Vec::new();
@@ -201,6 +202,7 @@ where
                         layout.known,
                         measurement.known.len(),
                     )?;
+                    check_finite("world measurement known part", measurement.known.as_slice())?;
                     check_finite("measurement", measurement.z.as_slice())?;
                     let transition = Transition {
                         known_before: known.as_slice(),
@@ -296,7 +298,7 @@ where
     ) -> Result<bool> {
         match self.settings.divergence {
             DivergenceTest::HypothesisRatio { threshold } => {
-                Ok(belief.hypothesis_ratio(hypothesis.as_slice()) < threshold)
+                Ok(belief.hypothesis_ratio(hypothesis.as_slice())? < threshold)
             }
             DivergenceTest::KlDivergence { threshold } => {
                 let nominal = nominal.ok_or_else(|| {

@@ -1,4 +1,4 @@
-//! The plan cost of ALGORITHM.md §3: the observation distance `φ`, its
+//! The plan cost of docs/spec/ALGORITHM.md §3: the observation distance `φ`, its
 //! weighting matrix `Γ`, the sample weights and the objective `J`.
 //!
 //! ```text

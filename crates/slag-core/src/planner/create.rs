@@ -1,4 +1,4 @@
-//! `CreatePlan` (ALGORITHM.md §6, the paper's Algorithm 2).
+//! `CreatePlan` (docs/spec/ALGORITHM.md §6, the paper's Algorithm 2).
 
 use nalgebra::DVector;
 use rand::RngCore;
@@ -266,7 +266,7 @@ where
     /// `information_plans`) its nominal final belief has
     /// `Θ(b̄_T, r, x_g) < ω`, the information-gathering one without the goal,
     /// started from the goal-directed solution (never from zero motion: see
-    /// the flat-start trap in ALGORITHM.md §5). `initial_actions` start the
+    /// the flat-start trap in docs/spec/ALGORITHM.md §5). `initial_actions` start the
     /// goal-directed solve (e.g. the rest of the previous plan); zero motion
     /// when `None`. `with_nominal` forces the nominal beliefs to be computed.
     /// `radius` (a finite `r > 0`) and `omega` (`0 < ω ≤ 1`) are checked as

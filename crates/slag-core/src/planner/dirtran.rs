@@ -1,4 +1,4 @@
-//! Direct transcription of Problem 1 (ALGORITHM.md §4) as a [`NonlinearProgram`].
+//! Direct transcription of Problem 1 (docs/spec/ALGORITHM.md §4) as a [`NonlinearProgram`].
 //!
 //! Decision variables, in time order so the constraint Jacobian is
 //! block-banded: for each step `t = 0..T−1` the action `u_t`, then every
@@ -219,7 +219,7 @@ where
         let mut log_w = vec![0.0; self.k];
         for (t, u) in actions.iter().enumerate() {
             check_len(&format!("initial actions[{t}]"), self.m, u.len())?;
-            let u = bounds.clip(u);
+            let u = bounds.clip(u)?;
             let ui = self.u_index(t);
             y[ui..ui + self.m].copy_from_slice(u.as_slice());
             for (i, x) in current.iter_mut().enumerate() {
@@ -341,13 +341,13 @@ where
         let last = self.knots - 1;
         for i in 1..self.k {
             let wi = self.w_index(i, last);
-            hess.push(wi, wi, self.final_term(self.weight_var(y, i, last)).2);
+            hess.push(wi, wi, self.final_term(self.weight_var(y, i, last)).2)?;
         }
         if self.alpha > 0.0 {
             for t in 0..self.steps() {
                 let ui = self.u_index(t);
                 for j in 0..self.m {
-                    hess.push(ui + j, ui + j, 2.0 * self.alpha);
+                    hess.push(ui + j, ui + j, 2.0 * self.alpha)?;
                 }
             }
         }
@@ -409,18 +409,18 @@ where
                 let row0 = base + i * n;
                 let next = self.x_index(i, t + 1);
                 for r in 0..n {
-                    jac.push(row0 + r, next + r, 1.0);
+                    jac.push(row0 + r, next + r, 1.0)?;
                     if t > 0 {
                         let prev = self.x_index(i, t);
                         for c in 0..n {
                             if a[(r, c)] != 0.0 {
-                                jac.push(row0 + r, prev + c, -a[(r, c)]);
+                                jac.push(row0 + r, prev + c, -a[(r, c)])?;
                             }
                         }
                     }
                     for c in 0..m {
                         if b[(r, c)] != 0.0 {
-                            jac.push(row0 + r, ui + c, -b[(r, c)]);
+                            jac.push(row0 + r, ui + c, -b[(r, c)])?;
                         }
                     }
                 }
@@ -439,14 +439,14 @@ where
                         (before * e, -e)
                     }
                 };
-                jac.push(row, self.w_index(i, t + 1), 1.0);
+                jac.push(row, self.w_index(i, t + 1), 1.0)?;
                 if t > 0 {
-                    jac.push(row, self.w_index(i, t), d_before);
+                    jac.push(row, self.w_index(i, t), d_before)?;
                 }
                 let xi = self.x_index(i, t + 1);
                 for c in 0..n {
-                    jac.push(row, xi + c, d_phi * g.d_x[c]);
-                    jac.push(row, hyp_index + c, d_phi * g.d_y[c]);
+                    jac.push(row, xi + c, d_phi * g.d_x[c])?;
+                    jac.push(row, hyp_index + c, d_phi * g.d_y[c])?;
                 }
             }
         }
@@ -464,7 +464,7 @@ where
             let xi = self.x_index(0, self.knots - 1);
             for r in 0..self.goal_dim {
                 for c in 0..n {
-                    jac.push(base + r, xi + c, gj[(r, c)]);
+                    jac.push(base + r, xi + c, gj[(r, c)])?;
                 }
             }
         }

@@ -6,7 +6,7 @@ use crate::error::{Error, Result};
 use crate::nlp::{HessianApproximation, SqpSettings};
 use crate::planner::{Transcription, WeightForm};
 
-/// Settings of `CreatePlan` (ALGORITHM.md §6) and the direct transcription
+/// Settings of `CreatePlan` (docs/spec/ALGORITHM.md §6) and the direct transcription
 /// it solves.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -38,7 +38,7 @@ pub struct PlannerSettings {
     /// paper's hardware run used `false` (always goal-directed).
     pub information_plans: bool,
     /// When the goal-directed solve does not converge, the information plan
-    /// (no goal) is executed instead (ALGORITHM.md §6), and it may lead
+    /// (no goal) is executed instead (docs/spec/ALGORITHM.md §6), and it may lead
     /// away from the goal; once the goal is out of one plan's reach, every
     /// later goal-directed solve fails too. With `Some(d)`, such a fallback
     /// whose hypothesis ends farther than `d` from the goal (`‖g(x¹_T)‖`,

@@ -8,7 +8,7 @@
 //! nonlinear constraint left is the goal `g(x¹_T(u)) = 0`. The dynamics and
 //! weight constraints then hold exactly at every iterate.
 //!
-//! This is the lever ALGORITHM.md §5 points at: the condensed problem has
+//! This is the lever docs/spec/ALGORITHM.md §5 points at: the condensed problem has
 //! `(T − 1)·m` variables whatever `k` and `n` (19 on step-edge against 855
 //! for the direct transcription), small enough for a dense quasi-Newton
 //! model of the Lagrangian, which captures the curvature of the weights
@@ -301,7 +301,7 @@ where
             for r in 0..self.goal_dim {
                 for c in 0..nu {
                     if dense[(r, c)] != 0.0 {
-                        jac.push(r, c, dense[(r, c)]);
+                        jac.push(r, c, dense[(r, c)])?;
                     }
                 }
             }

@@ -140,7 +140,10 @@ where
             (sqp, actions, None)
         }
     };
-    let actions: Vec<DVector<f64>> = raw_actions.iter().map(|u| bounds.clip(u)).collect();
+    let actions: Vec<DVector<f64>> = raw_actions
+        .iter()
+        .map(|u| bounds.clip(u))
+        .collect::<Result<_>>()?;
     let distance =
         ObservationDistance::new(request.observation)?.with_region_scale(request.region_scale)?;
     let evaluation = evaluate_plan_with(

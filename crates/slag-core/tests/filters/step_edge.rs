@@ -64,7 +64,7 @@ fn particle_filter_approximates_the_step_edge_posterior() {
 
     let mean = belief.mean()[0];
     let std = belief.covariance()[(0, 0)].sqrt();
-    let mass = belief.ball_probability(&[TRUE_EDGE], 0.002);
+    let mass = belief.ball_probability(&[TRUE_EDGE], 0.002).unwrap();
     eprintln!(
         "truth: mean {true_mean:.6} std {true_std:.6} mass {true_mass:.4}; ESS {ess:.1}\n\
          pf:    mean {mean:.6} std {std:.6} mass {mass:.4}; final ESS {:.1}",

@@ -162,7 +162,7 @@ pub struct BeamConfig {
     /// Whether the likelihood of a cell accounts for the cell's width: the
     /// hit variance is inflated by the spread of the expected range across
     /// the cell and the hit probability of a face edge is averaged over it.
-    /// Default `true` ("bins are coarser than the noise", SCENARIO.md).
+    /// Default `true` ("bins are coarser than the noise", docs/spec/SCENARIO.md).
     /// Measured on the paper's experiment (seeds 0–11) with the per-ray
     /// account of the occluder's offset (`occluder_offset = "per_ray"`) and
     /// one initial scan: `false` left easy at 12/12 and raised hard from

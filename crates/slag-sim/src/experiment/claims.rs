@@ -1,4 +1,4 @@
-//! The paper's claims about its experiment (SCENARIO.md, "The paper's
+//! The paper's claims about its experiment (docs/spec/SCENARIO.md, "The paper's
 //! result"), checked against an experiment's trials: what a user
 //! reproducing the paper reads first.
 //!

@@ -193,7 +193,7 @@ impl PlanningModel {
         let (a_o, r_o) = face(ocx, ocy, occ_angle.cos(), occ_angle.sin());
         // Each face runs from its known corner away from the other box; its
         // far end (the unknown width) is not modelled, so it cannot inform
-        // a plan (SCENARIO.md: a box's far edge says nothing of the corner).
+        // a plan (docs/spec/SCENARIO.md: a box's far edge says nothing of the corner).
         // The ray sees the occluder left of its corner, the target right of
         // its corner, and the far background in a gap between them. The
         // gap's weight also fades with the gap's width, so boxes pressed

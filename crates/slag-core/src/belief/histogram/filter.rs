@@ -76,7 +76,7 @@ use crate::error::{Error, Result, check_finite, check_len};
 /// let step = Transition { known_before: &q, action: &[0.0], known_after: &q };
 /// filter.update(&mut belief, &step, &[0.405]).unwrap(); // the wall is 0.405 ahead
 /// assert!((belief.mode()[0] - 0.605).abs() < 1e-9);
-/// assert!(belief.ball_probability(&[0.605], 0.03) > 0.95);
+/// assert!(belief.ball_probability(&[0.605], 0.03).unwrap() > 0.95);
 /// ```
 #[derive(Debug)]
 pub struct HistogramFilter<M> {
@@ -120,9 +120,11 @@ impl<M: Clone> Clone for HistogramFilter<M> {
 }
 
 impl<M: TrackingModel> HistogramFilter<M> {
-    /// A filter for beliefs on `grid`. Errors unless the grid's dimension
-    /// is the model's uncertain dimension.
+    /// A filter for beliefs on `grid`. Errors if the model's layout has no
+    /// uncertain component, or unless the grid's dimension is the model's
+    /// uncertain dimension.
     pub fn new(model: M, grid: Arc<Grid>) -> Result<Self> {
+        crate::belief::tracking::check_uncertain(model.layout().uncertain)?;
         check_len(
             "grid dimension (the tracking model's uncertain dimension)",
             model.layout().uncertain,

@@ -23,7 +23,7 @@ use rand::RngCore;
 use super::Belief;
 use super::grid::Grid;
 use super::weights::{check_sample_args, draw_weighted, ensure_distinct, normalise_log};
-use crate::error::{Error, Result, check_len};
+use crate::error::{Error, Result, check_finite, check_len};
 
 /// The floor on `ln q` used by [`HistogramBelief::kl_divergence`] for cells
 /// to which the other belief gives (almost) no mass: `ln(f64::MIN_POSITIVE)
@@ -305,10 +305,17 @@ impl Belief for HistogramBelief {
     }
 
     /// `p(cell containing h) / max over the other cells`: 0 if `h` is
-    /// outside the grid, `∞` if no other cell has mass.
-    fn hypothesis_ratio(&self, hypothesis: &[f64]) -> f64 {
+    /// outside the grid, `∞` if no other cell has mass. Errors if `h` has
+    /// the wrong length or is not finite.
+    fn hypothesis_ratio(&self, hypothesis: &[f64]) -> Result<f64> {
+        check_len(
+            "hypothesis (one coordinate per belief dimension)",
+            self.grid.dim(),
+            hypothesis.len(),
+        )?;
+        check_finite("hypothesis", hypothesis)?;
         let Some(h) = self.grid.index_of(hypothesis) else {
-            return 0.0;
+            return Ok(0.0);
         };
         let other = self
             .log_p
@@ -316,7 +323,7 @@ impl Belief for HistogramBelief {
             .enumerate()
             .filter(|(i, _)| *i != h)
             .fold(f64::NEG_INFINITY, |m, (_, &l)| m.max(l));
-        match self.log_p.get(h) {
+        Ok(match self.log_p.get(h) {
             Some(&lh) if other == f64::NEG_INFINITY => {
                 if lh == f64::NEG_INFINITY {
                     0.0
@@ -326,6 +333,6 @@ impl Belief for HistogramBelief {
             }
             Some(&lh) => (lh - other).exp(),
             None => 0.0,
-        }
+        })
     }
 }

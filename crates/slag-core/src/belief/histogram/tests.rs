@@ -65,16 +65,22 @@ fn kl_divergence_against_hand_values() {
 #[test]
 fn hypothesis_ratio_against_hand_values() {
     let b = line(&[0.1, 0.2, 0.4, 0.3]); // cell centres 0.5, 1.5, 2.5, 3.5
-    assert!((b.hypothesis_ratio(&[2.5]) - 0.4 / 0.3).abs() < 1e-12);
-    assert!((b.hypothesis_ratio(&[2.1]) - 0.4 / 0.3).abs() < 1e-12); // same cell
-    assert!((b.hypothesis_ratio(&[1.5]) - 0.2 / 0.4).abs() < 1e-12);
-    assert_eq!(b.hypothesis_ratio(&[4.5]), 0.0);
-    assert_eq!(b.hypothesis_ratio(&[1.0, 1.0]), 0.0);
+    assert!((b.hypothesis_ratio(&[2.5]).unwrap() - 0.4 / 0.3).abs() < 1e-12);
+    assert!((b.hypothesis_ratio(&[2.1]).unwrap() - 0.4 / 0.3).abs() < 1e-12); // same cell
+    assert!((b.hypothesis_ratio(&[1.5]).unwrap() - 0.2 / 0.4).abs() < 1e-12);
+    assert_eq!(b.hypothesis_ratio(&[4.5]).unwrap(), 0.0);
+    assert!(matches!(
+        b.hypothesis_ratio(&[1.0, 1.0]),
+        Err(Error::DimensionMismatch { .. })
+    ));
     assert_eq!(
-        line(&[0.0, 1.0, 0.0]).hypothesis_ratio(&[1.5]),
+        line(&[0.0, 1.0, 0.0]).hypothesis_ratio(&[1.5]).unwrap(),
         f64::INFINITY
     );
-    assert_eq!(line(&[0.0, 1.0, 0.0]).hypothesis_ratio(&[0.5]), 0.0);
+    assert_eq!(
+        line(&[0.0, 1.0, 0.0]).hypothesis_ratio(&[0.5]).unwrap(),
+        0.0
+    );
 }
 
 #[test]
@@ -84,8 +90,8 @@ fn ball_probability_and_moments_against_hand_values() {
     let b = HistogramBelief::from_probabilities(grid, p).unwrap();
     // Radius 0.8 around (1, 1) holds the centres (0.5|1.5, 0.5|1.5): cells 0, 1, 4, 5.
     let expect = (1.0 + 2.0 + 5.0 + 6.0) / 136.0;
-    assert!((b.ball_probability(&[1.0, 1.0], 0.8) - expect).abs() < 1e-15);
-    assert!((b.ball_probability(&[1.0, 1.0], 0.7) - 0.0).abs() < 1e-15);
+    assert!((b.ball_probability(&[1.0, 1.0], 0.8).unwrap() - expect).abs() < 1e-15);
+    assert!((b.ball_probability(&[1.0, 1.0], 0.7).unwrap() - 0.0).abs() < 1e-15);
     assert!(
         (b.mass_where(&mut |x| x[0] > 3.0) - (13.0 + 14.0 + 15.0 + 16.0) / 136.0).abs() < 1e-15
     );

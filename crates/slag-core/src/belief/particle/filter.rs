@@ -93,7 +93,7 @@ impl ParticleFilterSettings {
 /// let step = Transition { known_before: &q, action: &[0.0], known_after: &q };
 /// filter.update(&mut belief, &step, &[0.4]).unwrap(); // the wall is 0.4 ahead
 /// assert!((belief.mode()[0] - 0.6).abs() < 0.01);
-/// assert!(belief.ball_probability(&[0.6], 0.03) > 0.95);
+/// assert!(belief.ball_probability(&[0.6], 0.03).unwrap() > 0.95);
 /// ```
 #[derive(Clone, Debug)]
 pub struct ParticleFilter<M> {
@@ -102,8 +102,10 @@ pub struct ParticleFilter<M> {
 }
 
 impl<M: TrackingModel> ParticleFilter<M> {
-    /// A filter with the given settings (validated).
+    /// A filter with the given settings (validated). Errors if the model's
+    /// layout has no uncertain component.
     pub fn new(model: M, settings: ParticleFilterSettings) -> Result<Self> {
+        crate::belief::tracking::check_uncertain(model.layout().uncertain)?;
         settings.validate()?;
         Ok(Self { model, settings })
     }

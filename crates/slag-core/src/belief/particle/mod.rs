@@ -279,11 +279,14 @@ impl Belief for ParticleBelief {
 
     /// `p̂(h) / max p̂(x_i)` over the positive-weight particles more than one
     /// bandwidth from `h` (`Σ_j ((x_ij − h_j)/h_j)² > 1`); `∞` if there are
-    /// none, 0 if `h` has the wrong length.
-    fn hypothesis_ratio(&self, hypothesis: &[f64]) -> f64 {
-        if hypothesis.len() != self.dim {
-            return 0.0;
-        }
+    /// none. Errors if `h` has the wrong length or is not finite.
+    fn hypothesis_ratio(&self, hypothesis: &[f64]) -> Result<f64> {
+        crate::error::check_len(
+            "hypothesis (one coordinate per belief dimension)",
+            self.dim,
+            hypothesis.len(),
+        )?;
+        check_finite("hypothesis", hypothesis)?;
         let (kde, at) = self.kde();
         let other = self
             .particles
@@ -293,8 +296,8 @@ impl Belief for ParticleBelief {
             .filter(|((row, w), _)| **w > 0.0 && kde.bandwidth_distance2(row, hypothesis) > 1.0)
             .fold(f64::NEG_INFINITY, |m, (_, &d)| m.max(d));
         if other == f64::NEG_INFINITY {
-            return f64::INFINITY;
+            return Ok(f64::INFINITY);
         }
-        (kde.log_density(hypothesis) - other).exp()
+        Ok((kde.log_density(hypothesis) - other).exp())
     }
 }

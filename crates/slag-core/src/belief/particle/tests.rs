@@ -59,12 +59,15 @@ fn mode_ratio_and_density_against_hand_values() {
     let peak = 1.0 / (h * (2.0 * std::f64::consts::PI).sqrt());
     assert!((b.log_density(&[-1.0]) - ((0.7 + 0.3 * e) * peak).ln()).abs() < 1e-12);
     let ratio = (0.7 + 0.3 * e) / (0.3 + 0.7 * e);
-    assert!((b.hypothesis_ratio(&[-1.0]) - ratio).abs() < 1e-12);
-    assert!((b.hypothesis_ratio(&[1.0]) - 1.0 / ratio).abs() < 1e-12);
-    assert_eq!(b.hypothesis_ratio(&[1.0, 0.0]), 0.0);
+    assert!((b.hypothesis_ratio(&[-1.0]).unwrap() - ratio).abs() < 1e-12);
+    assert!((b.hypothesis_ratio(&[1.0]).unwrap() - 1.0 / ratio).abs() < 1e-12);
+    assert!(matches!(
+        b.hypothesis_ratio(&[1.0, 0.0]),
+        Err(Error::DimensionMismatch { .. })
+    ));
     let single = ParticleBelief::new(1, vec![0.3; 4], 0).unwrap();
-    assert_eq!(single.hypothesis_ratio(&[0.3]), f64::INFINITY);
-    assert!((b.ball_probability(&[0.9], 0.2) - 0.3).abs() < 1e-15);
+    assert_eq!(single.hypothesis_ratio(&[0.3]).unwrap(), f64::INFINITY);
+    assert!((b.ball_probability(&[0.9], 0.2).unwrap() - 0.3).abs() < 1e-15);
     assert!((b.mass_where(&mut |x| x[0] < 0.0) - 0.7).abs() < 1e-15);
 }
 
