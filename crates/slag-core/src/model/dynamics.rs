@@ -170,3 +170,29 @@ pub(crate) fn checked_jacobians<D: Dynamics + ?Sized>(
     crate::error::check_finite("dynamics Jacobian ∂f/∂u", b.as_slice())?;
     Ok((a, b))
 }
+
+/// A reference to dynamics is the same dynamics (so that a model built
+/// once can be lent to several users, e.g. `GaussianTracking::new(&m, &m,
+/// ..)` and `Controller::new(&m, ..)`); every method forwards, overrides
+/// included.
+impl<T: Dynamics + ?Sized> Dynamics for &T {
+    fn layout(&self) -> StateLayout {
+        (**self).layout()
+    }
+    fn action_dim(&self) -> usize {
+        (**self).action_dim()
+    }
+    fn step(&self, x: &DVector<f64>, u: &DVector<f64>) -> Result<DVector<f64>> {
+        (**self).step(x, u)
+    }
+    fn jacobians(
+        &self,
+        x: &DVector<f64>,
+        u: &DVector<f64>,
+    ) -> Result<(DMatrix<f64>, DMatrix<f64>)> {
+        (**self).jacobians(x, u)
+    }
+    fn action_bounds(&self) -> ActionBounds {
+        (**self).action_bounds()
+    }
+}

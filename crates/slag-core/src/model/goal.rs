@@ -55,3 +55,20 @@ pub trait Goal {
         finite_difference_jacobian("goal Jacobian", x, |xp| self.residual(xp))
     }
 }
+
+/// A reference to a goal is the same goal (see the `Dynamics` impl for
+/// references); every method forwards, overrides included.
+impl<T: Goal + ?Sized> Goal for &T {
+    fn dim(&self) -> usize {
+        (**self).dim()
+    }
+    fn residual(&self, x: &DVector<f64>) -> Result<DVector<f64>> {
+        (**self).residual(x)
+    }
+    fn residual_norm_squared(&self, x: &DVector<f64>) -> Result<f64> {
+        (**self).residual_norm_squared(x)
+    }
+    fn jacobian(&self, x: &DVector<f64>) -> Result<DMatrix<f64>> {
+        (**self).jacobian(x)
+    }
+}

@@ -105,3 +105,24 @@ pub(crate) fn checked_observation_jacobian<O: Observation + ?Sized>(
     check_finite("observation Jacobian H(x)", h.as_slice())?;
     Ok(h)
 }
+
+/// A reference to an observation model is the same model (see the
+/// `Dynamics` impl for references); every method forwards, overrides
+/// included.
+impl<T: Observation + ?Sized> Observation for &T {
+    fn observation_dim(&self) -> usize {
+        (**self).observation_dim()
+    }
+    fn observe(&self, x: &DVector<f64>) -> Result<DVector<f64>> {
+        (**self).observe(x)
+    }
+    fn jacobian(&self, x: &DVector<f64>) -> Result<DMatrix<f64>> {
+        (**self).jacobian(x)
+    }
+    fn jacobian_derivatives(&self, x: &DVector<f64>) -> Result<Vec<DMatrix<f64>>> {
+        (**self).jacobian_derivatives(x)
+    }
+    fn noise_covariance(&self) -> DMatrix<f64> {
+        (**self).noise_covariance()
+    }
+}
