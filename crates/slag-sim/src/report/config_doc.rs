@@ -373,6 +373,10 @@ const DOCS: &[(&str, &str)] = &[
         "planner.relocalise.max_turn_rad",
         "The turn check: how far the target's face may turn from its line near its right end (rays crossing the line within the narrowest target's width left of the face's end, which is the target's whatever the belief) before the target counts as moved (rad, in `(0, π/2)`; `inf` turns the check off). A target pushed at its left end turns about its right corner, where the first check does not look. The slope must also exceed 2.5 of its standard errors on each scan. Default `0.15` (choice: the failed hard trials whose target moved unseen had it turned 0.22 rad in the median, the successes with a moved target 0.08; measured first on the seeds that chose no default: hard seeds 432–575 117 / 144 against 109 / 144 with `inf`, 10 trials won and 2 lost, failures of 10 cm or more 6 against 15; 576–719 123 against 115, 9 won and 1 lost; then seeds 0–431 349 against 331, 20 won and 2 lost: over 0–719 589 / 720 against 555, failures of 10 cm or more 25 against 60; easy seeds 0–143 144 / 144 against 143 / 144; the paper's seeds the same trials).",
     ),
+    (
+        "planner.relocalise.turn_fit",
+        "How the turn check fits the hits near the target's right end: `free` (depth against position along the line, slope and offset free) or `pivot` (a line through the face's right end on the old line, about which a target pushed at its left end turns: the slope alone, known far better from a few hits). Default `free` (measured: `pivot` sees most of the turned targets `free` misses, 3 such failures against 9 on hard seeds 432–719 and 6 against 10 on 1008–1295, but re-localises more often, and those runs lose other trials: 254 / 288 against 251 on 432–719, 16 won and 13 lost; on the fresh seeds 1008–1295 243 against 252, 9 won and 18 lost).",
+    ),
     ("planner.controller.planner", "Settings of plan creation."),
     (
         "planner.controller.goal_radius",

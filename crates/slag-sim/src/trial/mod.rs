@@ -27,7 +27,7 @@ pub use result::{
     PlanRecord, Relocalisation, SUCCESS_RADIUS_M, TrialResult, TrialSummary, UpdateRecord, WallTime,
 };
 pub use sink::{NoSink, TrialSink};
-pub use target_motion::RelocaliseConfig;
+pub use target_motion::{RelocaliseConfig, TurnFit};
 pub use world::{BoxWorld, StepTruth};
 
 use std::cell::RefCell;

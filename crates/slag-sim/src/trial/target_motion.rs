@@ -81,6 +81,26 @@ pub struct RelocaliseConfig {
     /// failures of 10 cm or more 25 against 60; easy seeds 0–143 144 / 144
     /// against 143 / 144; the paper's seeds the same trials).
     pub max_turn_rad: f64,
+    /// How the turn check fits its hits: `free` (a line of any offset) or
+    /// `pivot` (a line through the face's right end, about which a target
+    /// pushed at its left end turns). Default `free` (measured: `pivot`
+    /// sees most of the turned targets `free` misses, 3 such failures
+    /// against 9 on hard seeds 432–719 and 6 against 10 on 1008–1295, but
+    /// re-localises more often, and those runs lose other trials: 254 /
+    /// 288 against 251 on 432–719, 16 won and 13 lost, and on the fresh
+    /// seeds 1008–1295 243 against 252, 9 won and 18 lost).
+    pub turn_fit: TurnFit,
+}
+
+/// The turn check's fit of the hits near the target's right end
+/// (`planner.relocalise.turn_fit`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TurnFit {
+    /// Depth against position along the line, slope and offset free.
+    Free,
+    /// Through the face's right end on the line: the slope alone.
+    Pivot,
 }
 
 impl Default for RelocaliseConfig {
@@ -92,6 +112,7 @@ impl Default for RelocaliseConfig {
             min_rays: 4,
             consecutive_scans: 3,
             max_turn_rad: 0.15,
+            turn_fit: TurnFit::Free,
         }
     }
 }
@@ -307,8 +328,14 @@ impl TargetMotion {
                 (v.dot(&self.e1), v.dot(&self.e2))
             })
             .collect();
-        let mean_c = coords.iter().map(|c| c.0).sum::<f64>() / n as f64;
-        let mean_h = coords.iter().map(|c| c.1).sum::<f64>() / n as f64;
+        let (mean_c, mean_h) = match self.config.turn_fit {
+            TurnFit::Free => (
+                coords.iter().map(|c| c.0).sum::<f64>() / n as f64,
+                coords.iter().map(|c| c.1).sum::<f64>() / n as f64,
+            ),
+            // The line through the right end, on the old line.
+            TurnFit::Pivot => (right, 0.0),
+        };
         let sxx: f64 = coords.iter().map(|c| (c.0 - mean_c).powi(2)).sum();
         let sxy: f64 = coords.iter().map(|c| (c.0 - mean_c) * (c.1 - mean_h)).sum();
         if sxx.is_nan() || sxx <= 0.0 {
@@ -446,6 +473,10 @@ mod tests {
     }
 
     fn check() -> TargetMotion {
+        check_fitting(TurnFit::Free)
+    }
+
+    fn check_fitting(turn_fit: TurnFit) -> TargetMotion {
         let line = FrontLine {
             origin: Point2::new(0.0, 0.35),
             angle_rad: 0.0,
@@ -465,6 +496,7 @@ mod tests {
             &ScenarioConfig::default(),
             RelocaliseConfig {
                 max_relocalisations: 1,
+                turn_fit,
                 ..RelocaliseConfig::default()
             },
             (&start, tip),
@@ -595,6 +627,52 @@ mod tests {
                 .map(|z| z + rand_distr::Distribution::sample(&noise, &mut rng))
                 .collect();
             assert!(!still.observe(tip, 0.0, &z));
+        }
+    }
+
+    /// After a deep push the laser is a few centimetres in front of the
+    /// line and sees only the left end of the turn check's window: its
+    /// 2.5 cm of a face turned 0.3 rad about the right corner fit a free
+    /// line too loosely (standard error ~0.3) to report, while a line
+    /// through the right end, 8.5–11 cm away, has the slope to ~0.02 and
+    /// reports it on the third scan, also under the laser's noise. With
+    /// the face still on the line, under noise, the pivot fit reports
+    /// nothing in 500 scans.
+    #[test]
+    fn the_pivot_fit_sees_a_turn_from_close_that_the_free_fit_cannot() {
+        let tip = [0.08, 0.385];
+        let laser = Point2::new(tip[0], tip[1] - MOUNT);
+        let z = scan_segments(laser, &angles(), &[turned_face(0.3)], 1.0);
+        let mut free = check_fitting(TurnFit::Free);
+        for _ in 0..10 {
+            assert!(!free.observe(tip, 0.1, &z));
+        }
+        let mut pivot = check_fitting(TurnFit::Pivot);
+        assert!(!pivot.observe(tip, 0.1, &z));
+        assert!(!pivot.observe(tip, 0.1, &z));
+        assert!(pivot.observe(tip, 0.1, &z));
+        let refit = pivot.moved_to().unwrap();
+        assert!((refit.angle_rad + 0.3).abs() < 0.05, "{refit:?}");
+
+        let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(11);
+        let noise = rand_distr::Normal::new(0.0, 0.01).unwrap();
+        let mut noisy = |clean: &[f64]| -> Vec<f64> {
+            clean
+                .iter()
+                .map(|z| z + rand_distr::Distribution::sample(&noise, &mut rng))
+                .collect()
+        };
+        let mut pivot = check_fitting(TurnFit::Pivot);
+        let seen = (0..10).position(|_| pivot.observe(tip, 0.1, &noisy(&z)));
+        assert!(
+            seen.is_some_and(|k| k <= 4),
+            "reported after {seen:?} scans"
+        );
+
+        let still = scan_segments(laser, &angles(), &[turned_face(0.0)], 1.0);
+        let mut pivot = check_fitting(TurnFit::Pivot);
+        for _ in 0..500 {
+            assert!(!pivot.observe(tip, 0.0, &noisy(&still)));
         }
     }
 
