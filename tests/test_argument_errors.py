@@ -209,7 +209,7 @@ BELIEFS = {
 @pytest.mark.parametrize("radius", [-0.1, -1e-300, math.nan, math.inf, -math.inf])
 def test_ball_probability_rejects_a_negative_or_non_finite_radius(kind, radius):
     belief = BELIEFS[kind]()
-    with pytest.raises(slag.ConfigError, match="^radius: need a finite radius ≥ 0"):
+    with pytest.raises(slag.ConfigError, match="^invalid value for `radius`: need a finite radius ≥ 0"):
         belief.ball_probability([0.5], radius)
 
 

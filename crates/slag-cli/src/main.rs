@@ -73,7 +73,7 @@ enum Command {
     /// Figure 3(c, d) (figure3.svg, figure3.png) in DIR.
     Experiment {
         /// Trials per contingency (seeds 0..N, or from --first-seed).
-        #[arg(long, default_value_t = 12, value_parser = at_least_one, allow_hyphen_values = true)]
+        #[arg(long, default_value_t = 12, value_parser = whole_number, allow_hyphen_values = true)]
         trials: u64,
         /// The first seed: runs seeds S..S+N (0, the paper's experiment, by
         /// default; others measure a setting on seeds it was not tuned on).
@@ -100,22 +100,12 @@ enum Command {
     Config,
 }
 
-/// A seed or count: a whole number from 0 to `u64::MAX`.
+/// A seed or count: a whole number from 0 to `u64::MAX` (a count of 0 is
+/// refused by the experiment itself).
 fn whole_number(text: &str) -> Result<u64, String> {
     text.trim()
         .parse()
         .map_err(|_| format!("need a whole number from 0 to {}, got `{text}`", u64::MAX))
-}
-
-/// A count of at least one.
-fn at_least_one(text: &str) -> Result<u64, String> {
-    match text.trim().parse() {
-        Ok(0) | Err(_) => Err(format!(
-            "need a whole number from 1 to {}, got `{text}`",
-            u64::MAX
-        )),
-        Ok(n) => Ok(n),
-    }
 }
 
 /// Writes a line to standard output: an error, not a panic, when it cannot

@@ -50,11 +50,11 @@ fn seeds_and_counts_must_be_whole_numbers() {
         (&["trial", "--seed=1.5"], "need a whole number from 0"),
         (
             &["experiment", "--trials", "0", "--out", out_dir],
-            "need a whole number from 1",
+            "need at least 1 per contingency, got 0",
         ),
         (
             &["experiment", "--trials", "-2", "--out", out_dir],
-            "need a whole number from 1",
+            "need a whole number from 0",
         ),
         (
             &["experiment", "--first-seed", "-3", "--out", out_dir],

@@ -34,20 +34,6 @@ fn grid_from(
     Ok(Arc::new(Grid::new(lower, upper, bins)?))
 }
 
-/// The centre of `ball_probability`, checked with its radius (a finite
-/// `radius ≥ 0`, a finite centre of `d` coordinates).
-fn ball_arg(centre: &Bound<'_, PyAny>, radius: f64, d: usize) -> PyResultOf<Vec<f64>> {
-    if !(radius.is_finite() && radius >= 0.0) {
-        return Err(ConfigError::new_err(format!(
-            "radius: need a finite radius ≥ 0, got {radius}"
-        ))
-        .into());
-    }
-    let c = read_vector(centre, "centre", Some(d))?;
-    slag_core::error::check_finite("centre", &c)?;
-    Ok(c)
-}
-
 #[pymethods]
 impl HistogramBelief {
     /// Args:
@@ -187,7 +173,8 @@ impl HistogramBelief {
     ///     ConfigError: `radius` is negative or not finite.
     ///     NonFiniteError: `centre` holds NaN or infinity.
     fn ball_probability(&self, centre: &Bound<'_, PyAny>, radius: f64) -> PyResultOf<f64> {
-        let c = ball_arg(centre, radius, self.inner.dim())?;
+        // (The core checks the centre's finiteness and the radius.)
+        let c = read_vector(centre, "centre", Some(self.inner.dim()))?;
         Ok(self.inner.ball_probability(&c, radius)?)
     }
 
@@ -286,7 +273,8 @@ impl ParticleBelief {
     ///     ConfigError: `radius` is negative or not finite.
     ///     NonFiniteError: `centre` holds NaN or infinity.
     fn ball_probability(&self, centre: &Bound<'_, PyAny>, radius: f64) -> PyResultOf<f64> {
-        let c = ball_arg(centre, radius, self.inner.dim())?;
+        // (The core checks the centre's finiteness and the radius.)
+        let c = read_vector(centre, "centre", Some(self.inner.dim()))?;
         Ok(self.inner.ball_probability(&c, radius)?)
     }
 
