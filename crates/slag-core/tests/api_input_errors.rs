@@ -353,3 +353,44 @@ fn nan_from_the_world_is_blamed_on_the_world() {
         assert_non_finite(&err, what);
     }
 }
+
+// -- 7. A filter built for another problem ---------------------------------
+
+/// A tracking model over a known position and two uncertain coordinates.
+struct TwoUncertain;
+
+impl TrackingModel for TwoUncertain {
+    fn layout(&self) -> StateLayout {
+        StateLayout::new(1, 2)
+    }
+    fn expected_observation(&self, known: &[f64], uncertain: &[f64]) -> Result<DVector<f64>> {
+        Ok(dvector![uncertain[0] - known[0]])
+    }
+    fn log_likelihood(&self, known: &[f64], uncertain: &[f64], z: &[f64]) -> Result<f64> {
+        let r = z[0] - (uncertain[0] - known[0]);
+        Ok(-0.5 * r * r)
+    }
+}
+
+#[test]
+fn a_filter_over_another_layout_is_refused_when_the_controller_is_built() {
+    // Step-edge is (1 known, 1 uncertain): a 2-D filter cannot track it.
+    let grid = std::sync::Arc::new(Grid::new(vec![0.0, 0.0], vec![1.0, 1.0], vec![4, 4]).unwrap());
+    let histogram = HistogramFilter::new(TwoUncertain, grid).unwrap();
+    let err = Controller::new(&StepEdge, &StepEdge, &StepEdge, &histogram, trial_settings())
+        .err()
+        .unwrap();
+    assert_dimension(&err, "filter's uncertain dimension", 1, 2);
+    let particles = ParticleFilter::new(TwoUncertain, ParticleFilterSettings::default()).unwrap();
+    let err = Controller::new(&StepEdge, &StepEdge, &StepEdge, &particles, trial_settings())
+        .err()
+        .unwrap();
+    assert_dimension(&err, "filter's uncertain dimension", 1, 2);
+    // A filter over step-edge's own layout is accepted.
+    let own = HistogramFilter::new(
+        OneDimension,
+        std::sync::Arc::new(Grid::new(vec![0.0], vec![1.0], vec![4]).unwrap()),
+    )
+    .unwrap();
+    Controller::new(&StepEdge, &StepEdge, &StepEdge, &own, trial_settings()).unwrap();
+}

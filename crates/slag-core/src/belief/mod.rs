@@ -119,4 +119,14 @@ pub trait BayesFilter {
     /// robot is at `known` and the world at `uncertain` (used to compute the
     /// nominal beliefs of a plan: the observations the hypothesis would give).
     fn expected_observation(&self, known: &[f64], uncertain: &[f64]) -> Result<DVector<f64>>;
+
+    /// The state layout the filter's tracking model works in, if it has
+    /// one: [`Planner::new`](crate::planner::Planner::new) and
+    /// [`Controller::new`](crate::planner::Controller::new) check it
+    /// against the dynamics' layout, so that a filter built for another
+    /// problem is refused before any belief exists. The default, `None`,
+    /// skips that check (a mismatch is then found at the first update).
+    fn layout(&self) -> Option<crate::model::StateLayout> {
+        None
+    }
 }

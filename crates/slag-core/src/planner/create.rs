@@ -135,7 +135,9 @@ where
     G: Goal + ?Sized,
     F: BayesFilter,
 {
-    /// A planner over these models; validates the settings.
+    /// A planner over these models; validates the settings, and checks
+    /// the filter's state layout ([`BayesFilter::layout`], if it reports
+    /// one) against the dynamics'.
     pub fn new(
         dynamics: &'a D,
         observation: &'a O,
@@ -144,6 +146,15 @@ where
         settings: PlannerSettings,
     ) -> Result<Self> {
         settings.validate()?;
+        if let Some(tracking) = filter.layout() {
+            let layout = dynamics.layout();
+            check_len("filter's known dimension", layout.known, tracking.known)?;
+            check_len(
+                "filter's uncertain dimension",
+                layout.uncertain,
+                tracking.uncertain,
+            )?;
+        }
         Ok(Self {
             dynamics,
             observation,

@@ -323,4 +323,8 @@ impl<F: BayesFilter> BayesFilter for TimedFilter<F> {
     ) -> slag_core::Result<DVector<f64>> {
         self.inner.expected_observation(known, uncertain)
     }
+
+    fn layout(&self) -> Option<slag_core::model::StateLayout> {
+        self.inner.layout()
+    }
 }

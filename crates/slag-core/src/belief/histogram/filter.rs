@@ -12,6 +12,7 @@ use super::process::{
 use crate::belief::grid::Grid;
 use crate::belief::weights::{add_and_normalise, normalise_log};
 use crate::belief::{BayesFilter, TrackingModel, Transition};
+use crate::model::StateLayout;
 use crate::error::{Error, Result, check_finite, check_len};
 
 /// The Bayes filter of a [`HistogramBelief`] on a fixed [`Grid`], driven by
@@ -472,6 +473,10 @@ impl<M: TrackingModel> BayesFilter for HistogramFilter<M> {
             self.predict_with(belief, transition, s)?;
             self.correct_with(belief, transition.known_after, z, s)
         })
+    }
+
+    fn layout(&self) -> Option<StateLayout> {
+        Some(self.model.layout())
     }
 
     fn expected_observation(&self, known: &[f64], uncertain: &[f64]) -> Result<DVector<f64>> {

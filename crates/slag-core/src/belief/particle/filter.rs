@@ -8,6 +8,7 @@ use serde::{Deserialize, Serialize};
 use super::ParticleBelief;
 use crate::belief::weights::add_and_normalise;
 use crate::belief::{BayesFilter, TrackingModel, Transition};
+use crate::model::StateLayout;
 use crate::error::{Error, Result, check_finite, check_len};
 
 /// Settings of a [`ParticleFilter`].
@@ -291,6 +292,10 @@ impl<M: TrackingModel> BayesFilter for ParticleFilter<M> {
         self.check_measurement(belief, transition.known_after, z)?;
         self.predict(belief, transition)?;
         self.correct(belief, transition.known_after, z)
+    }
+
+    fn layout(&self) -> Option<StateLayout> {
+        Some(self.model.layout())
     }
 
     fn expected_observation(&self, known: &[f64], uncertain: &[f64]) -> Result<DVector<f64>> {
