@@ -377,14 +377,26 @@ fn a_filter_over_another_layout_is_refused_when_the_controller_is_built() {
     // Step-edge is (1 known, 1 uncertain): a 2-D filter cannot track it.
     let grid = std::sync::Arc::new(Grid::new(vec![0.0, 0.0], vec![1.0, 1.0], vec![4, 4]).unwrap());
     let histogram = HistogramFilter::new(TwoUncertain, grid).unwrap();
-    let err = Controller::new(&StepEdge, &StepEdge, &StepEdge, &histogram, trial_settings())
-        .err()
-        .unwrap();
+    let err = Controller::new(
+        &StepEdge,
+        &StepEdge,
+        &StepEdge,
+        &histogram,
+        trial_settings(),
+    )
+    .err()
+    .unwrap();
     assert_dimension(&err, "filter's uncertain dimension", 1, 2);
     let particles = ParticleFilter::new(TwoUncertain, ParticleFilterSettings::default()).unwrap();
-    let err = Controller::new(&StepEdge, &StepEdge, &StepEdge, &particles, trial_settings())
-        .err()
-        .unwrap();
+    let err = Controller::new(
+        &StepEdge,
+        &StepEdge,
+        &StepEdge,
+        &particles,
+        trial_settings(),
+    )
+    .err()
+    .unwrap();
     assert_dimension(&err, "filter's uncertain dimension", 1, 2);
     // A filter over step-edge's own layout is accepted.
     let own = HistogramFilter::new(

@@ -12,8 +12,8 @@ use super::process::{
 use crate::belief::grid::Grid;
 use crate::belief::weights::{add_and_normalise, normalise_log};
 use crate::belief::{BayesFilter, TrackingModel, Transition};
-use crate::model::StateLayout;
 use crate::error::{Error, Result, check_finite, check_len};
+use crate::model::StateLayout;
 
 /// The Bayes filter of a [`HistogramBelief`] on a fixed [`Grid`], driven by
 /// a [`TrackingModel`].

@@ -8,8 +8,8 @@ use serde::{Deserialize, Serialize};
 use super::ParticleBelief;
 use crate::belief::weights::add_and_normalise;
 use crate::belief::{BayesFilter, TrackingModel, Transition};
-use crate::model::StateLayout;
 use crate::error::{Error, Result, check_finite, check_len};
+use crate::model::StateLayout;
 
 /// Settings of a [`ParticleFilter`].
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
