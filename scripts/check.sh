@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # The whole test suite: what CI runs and what a developer runs before pushing.
-#   scripts/check.sh          format check, clippy, Rust tests, then the Python
+#   scripts/check.sh          format check, clippy, rustdoc, Rust tests, then the Python
 #                             package built into a fresh virtualenv and its pytest suite
 # SLAG_WHEEL_PROFILE=release builds the wheel as a user's `pip install .` does
 # (default here: dev, which reuses the Rust test build's artefacts).
@@ -12,6 +12,9 @@ cargo fmt --all -- --check
 
 echo "== cargo clippy"
 cargo clippy --workspace --all-targets -- -D warnings
+
+echo "== cargo doc (broken intra-doc links and other rustdoc warnings are errors)"
+RUSTDOCFLAGS="-D warnings" cargo doc --no-deps --workspace --quiet
 
 echo "== cargo test"
 cargo test --workspace

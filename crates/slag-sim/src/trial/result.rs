@@ -190,7 +190,7 @@ pub struct TrialResult {
     /// The target's front-face line fitted on the first scan: the frame in
     /// which the belief's coordinates `(s, dx, dy, dθ)` place the boxes
     /// ([`crate::robot::BeliefGeometry`]), until a re-localisation (see
-    /// [`TrialResult::line_at`]).
+    /// [`TrialResult::line_of_update`]).
     pub line: FrontLine,
     /// The re-localisations (`planner.relocalise`), in order: each refitted
     /// the target's face after a filter update, and the later records'
