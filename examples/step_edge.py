@@ -77,10 +77,10 @@ class StepEdge:
 class StepEdgeFiniteDifferences(StepEdge):
     """The same model with every derivative left to finite differences."""
 
-    dynamics_jacobians = None
-    observation_jacobian = None
-    observation_jacobian_derivatives = None
-    goal_jacobian = None
+    dynamics_jacobians = None  # type: ignore[assignment]
+    observation_jacobian = None  # type: ignore[assignment]
+    observation_jacobian_derivatives = None  # type: ignore[assignment]
+    goal_jacobian = None  # type: ignore[assignment]
 
 
 def prior_log_density(e: float) -> float:

@@ -225,3 +225,77 @@ def test_ball_probability_of_a_good_radius_still_works(kind):
 def test_ball_probability_rejects_a_non_finite_centre(kind):
     with pytest.raises(slag.NonFiniteError, match="centre"):
         BELIEFS[kind]().ball_probability([np.nan], 0.1)
+
+
+# -- settings given as lists instead of dicts --------------------------------
+# serde reads a list in a struct's place by position ([4, 8] as samples = 4,
+# horizon = 8): each is refused, naming where the dict was needed.
+
+
+def test_settings_that_are_not_a_dict_are_a_type_error(prior):
+    with pytest.raises(TypeError, match=r"planner settings: need a dict of settings, got list"):
+        slag.create_plan(RUST, prior, [START], settings=[4, 8])
+    with pytest.raises(TypeError, match=r"SQP settings: need a dict of settings, got list"):
+        slag.minimize(lambda x: float(x @ x), [1.0], settings=[1])
+    with pytest.raises(TypeError, match=r"histogram filter settings: need a dict"):
+        slag.create_plan(RUST, prior, [START], filter=[0.5])
+    with pytest.raises(TypeError, match=r"controller settings: need a dict of settings, got tuple"):
+        slag.run_controller(RUST, prior, StepEdgeWorld(0.0), settings=(("samples", 3),))
+
+
+def test_a_list_in_place_of_a_nested_group_is_a_type_error_naming_it(prior):
+    with pytest.raises(TypeError, match=r"`planner` is a group of settings: need a dict, got a list"):
+        slag.run_controller(RUST, prior, StepEdgeWorld(0.0), settings={"planner": [4, 8]})
+    with pytest.raises(TypeError, match=r"`sqp` is a group of settings"):
+        slag.create_plan(RUST, prior, [START], settings={"sqp": [10]})
+
+
+def test_a_config_patch_with_a_list_in_place_of_a_table_names_it():
+    with pytest.raises(slag.ConfigError, match=r"planner.*table of settings.*array"):
+        slag.Config({"planner": [4, 8]})
+    with pytest.raises(slag.ConfigError, match=r"scenario\.laser.*table of settings"):
+        slag.Config({"scenario": {"laser": [60]}})
+
+
+def test_a_bad_skip_below_is_named_by_its_key(prior):
+    with pytest.raises(slag.ConfigError, match=r'filter\["skip_below"\].*need a value in \[0, 1\), got -1'):
+        slag.create_plan(RUST, prior, [START], filter={"skip_below": -1})
+
+
+# -- default_settings ---------------------------------------------------------
+
+
+@pytest.mark.parametrize("kind", ["controller", "planner", "sqp", "particle_filter", "histogram_filter"])
+def test_default_settings_are_accepted_back_and_name_every_key(kind):
+    defaults = slag.default_settings(kind)
+    assert isinstance(defaults, dict) and defaults
+    # Every documented key is one the settings accept.
+    documented = _documented_keys(kind)
+    assert documented == set(defaults), f"docs/settings.md `{kind}` table: {documented ^ set(defaults)}"
+
+
+def test_default_settings_round_trip_through_the_functions(prior):
+    plan = slag.create_plan(RUST, prior, [START], settings=slag.default_settings("planner"))
+    assert plan["samples"].shape[0] == slag.default_settings("planner")["samples"]
+    controller = slag.default_settings("controller")
+    assert controller["planner"] == slag.default_settings("planner")
+    controller["max_updates"] = 3
+    run = slag.run_controller(RUST, prior, StepEdgeWorld(0.0), settings=controller)
+    assert run["updates"] <= 3
+
+
+def test_default_settings_of_an_unknown_kind_is_a_config_error():
+    with pytest.raises(slag.ConfigError, match=r'kind: need "controller", .* got "plan"'):
+        slag.default_settings("plan")
+
+
+def _documented_keys(kind):
+    """The keys of docs/settings.md's table for `kind` (its first column)."""
+    import pathlib
+    import re
+
+    text = (pathlib.Path(__file__).resolve().parents[1] / "docs" / "settings.md").read_text()
+    section = re.search(rf"<!-- keys: {kind} -->\n(.*?)(?:\n\n|\Z)", text, re.S)
+    assert section, f"docs/settings.md has no table for {kind}"
+    rows = [line for line in section.group(1).splitlines() if line.startswith("| `")]
+    return {re.match(r"\| `([a-z_]+)`", row).group(1) for row in rows}

@@ -71,3 +71,21 @@ def test_stubs_document_the_function_as_help_does(name):
     assert doc, f"_slag.pyi: {name} has no docstring"
     runtime = getattr(slag, name).__doc__
     assert _first_paragraph(doc) == _first_paragraph(runtime)
+
+
+def test_the_examples_type_check_against_the_stubs(tmp_path):
+    """A model written as examples/step_edge.py's (plain class attributes)
+    is a ``ModelProtocol`` for a type checker, and the examples' calls
+    match the stubs' signatures."""
+    api = pytest.importorskip("mypy.api")
+    examples = pathlib.Path(__file__).resolve().parents[1] / "examples"
+    out, err, status = api.run(
+        [
+            "--ignore-missing-imports",
+            "--cache-dir",
+            str(tmp_path / "mypy"),
+            str(examples / "step_edge.py"),
+            str(examples / "hard_trial.py"),
+        ]
+    )
+    assert status == 0, out + err

@@ -124,6 +124,19 @@ def run_experiment(
     progress: Callable[[dict[str, Any], bool], object] | None = None,
 ) -> dict[str, Any]: ...
 def default_config_toml() -> str: ...
+def default_settings(
+    kind: Literal["controller", "planner", "sqp", "particle_filter", "histogram_filter"],
+) -> dict[str, Any]:
+    """Every key of a group of settings with its default value, as a dict:
+    ``"controller"`` (``run_controller(settings=...)``, with its ``planner``
+    group inside), ``"planner"`` (``create_plan(settings=...)``), ``"sqp"``
+    (``minimize(settings=...)``, ``solve_dirtran(sqp=...)``),
+    ``"particle_filter"`` and ``"histogram_filter"`` (``filter=...`` with a
+    particle or histogram belief). A settings dict may give any subset of
+    these keys; docs/settings.md says what each one means.
+
+    Raises ``ConfigError`` for another ``kind``.
+    """
 
 class SqpResult:
     x: FloatArray
@@ -258,7 +271,9 @@ def create_plan(
     and ``information_plans`` is on, an information-gathering one (GIL
     released).
 
-    ``goal_radius`` (finite, ``> 0``) and ``goal_probability``
+    ``settings`` is a dict of planner settings (any subset of
+    ``default_settings("planner")``'s keys; docs/settings.md says what each
+    means). ``goal_radius`` (finite, ``> 0``) and ``goal_probability``
     (``0 < ω ≤ 1``) are ``r`` and ``ω`` of ``Θ``; ``seed`` is a non-negative
     integer. Returns the chosen solve (as ``solve_dirtran``) plus
     ``samples``, ``hypothesis``, ``solves``, ``nominal_goal_probability``.
@@ -284,8 +299,10 @@ def run_controller(
 
     ``world`` has ``known_state()`` and ``execute(u)`` returning
     ``(known, z)`` or a list of such pairs; ``settings`` holds controller
-    settings (``goal_radius``, ``goal_probability``, ``divergence``,
-    ``max_updates``, ``planner``, ...); ``seed`` (a non-negative integer)
+    settings (any subset of ``default_settings("controller")``'s keys:
+    ``goal_radius``, ``goal_probability``, ``max_updates``, ``planner``, ...;
+    docs/settings.md says what each means, and that a goal beyond one
+    plan's reach needs ``planner.fallback_goal_distance``); ``seed`` (a non-negative integer)
     seeds the planner's sampling. ``on_update(dict)`` is called after each
     filter update; a truthy return stops the run (termination
     ``"stopped"``), an exception stops it and is raised from here.

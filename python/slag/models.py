@@ -17,6 +17,10 @@ class ModelProtocol(Protocol):
     """What a model written in Python provides (``examples/step_edge.py``
     is one).
 
+    Required: the five dimensions, ``noise_covariance``, ``step``,
+    ``observe`` and ``goal``. The state ``x`` is the known part (the
+    robot's own configuration, ``known_dim`` components) followed by the
+    uncertain part (``uncertain_dim``), as one array of ``n`` components.
     Dimensions are ints of at least 1, but ``known_dim``, which may be 0;
     anything else is a ``ConfigError`` naming ``model.<field>``. Optional,
     with finite differences when absent or ``None``: ``action_bounds =
@@ -26,12 +30,23 @@ class ModelProtocol(Protocol):
     ``goal_jacobian(x) -> (d, n)``.
     """
 
-    known_dim: int
-    uncertain_dim: int
-    action_dim: int
-    observation_dim: int
-    goal_dim: int
-    noise_covariance: ArrayLike | Callable[[], ArrayLike]  # (p, p)
+    # Read-only members (properties here), so that a model may define them
+    # as plain class attributes of narrower types (``known_dim = 1``,
+    # ``noise_covariance = np.array(...)``) and still type-check.
+    @property
+    def known_dim(self) -> int: ...
+    @property
+    def uncertain_dim(self) -> int: ...
+    @property
+    def action_dim(self) -> int: ...
+    @property
+    def observation_dim(self) -> int: ...
+    @property
+    def goal_dim(self) -> int: ...
+    @property
+    def noise_covariance(self) -> ArrayLike | Callable[[], ArrayLike]:  # (p, p)
+        """``Q``, the observation noise's covariance, or a method returning it."""
+        ...
 
     def step(self, x: NDArray[np.float64], u: NDArray[np.float64]) -> ArrayLike: ...  # (n,)
     def observe(self, x: NDArray[np.float64]) -> ArrayLike: ...  # (p,)

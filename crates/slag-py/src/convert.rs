@@ -337,18 +337,26 @@ pub fn from_toml<'py>(py: Python<'py>, value: &toml::Value) -> PyResult<Bound<'p
 
 /// Deserialises settings of type `T` from a Python dict (or `None` for
 /// the defaults): missing keys keep their defaults, unknown keys and bad
-/// types are a [`ConfigError`] naming them.
+/// types are a [`ConfigError`] naming them. Anything but a dict is a
+/// `TypeError`, and so is a list where a group of settings (a dict) goes:
+/// serde would read it by position (`[4, 8]` as the first two fields).
 pub fn settings_from<T>(obj: Option<&Bound<'_, PyAny>>, what: &str) -> PyResult<T>
 where
-    T: serde::de::DeserializeOwned + Default,
+    T: serde::de::DeserializeOwned + serde::Serialize + Default,
 {
     match obj {
         None => Ok(T::default()),
         Some(o) if o.is_none() => Ok(T::default()),
         Some(o) => {
+            if !o.is_instance_of::<PyDict>() {
+                return Err(PyTypeError::new_err(format!(
+                    "{what}: need a dict of settings, got {}",
+                    type_name(o)
+                )));
+            }
             let value = to_json(o, "")?;
             // (The path names the field a bad type or value is in.)
-            serde_path_to_error::deserialize(value).map_err(|e| {
+            let settings: T = serde_path_to_error::deserialize(value.clone()).map_err(|e| {
                 let path = e.path().to_string();
                 let inner = e.into_inner();
                 if path == "." {
@@ -356,8 +364,40 @@ where
                 } else {
                     ConfigError::new_err(format!("invalid {what}: {path}: {inner}"))
                 }
-            })
+            })?;
+            let read = serde_json::to_value(&settings).map_err(|e| {
+                crate::errors::SlagError::new_err(format!("cannot convert {what}: {e}"))
+            })?;
+            match list_read_as_dict(&value, &read, "") {
+                Some(path) => Err(PyTypeError::new_err(format!(
+                    "{what}: `{path}` is a group of settings: need a dict, got a list"
+                ))),
+                None => Ok(settings),
+            }
         }
+    }
+}
+
+/// The path of the first list in `given` that deserialised into a struct
+/// (a JSON object in `read`, the settings serialised back), if any.
+fn list_read_as_dict(
+    given: &serde_json::Value,
+    read: &serde_json::Value,
+    path: &str,
+) -> Option<String> {
+    use serde_json::Value;
+    match (given, read) {
+        (Value::Array(_), Value::Object(_)) => Some(path.to_string()),
+        (Value::Object(g), Value::Object(r)) => g.iter().find_map(|(k, v)| {
+            r.get(k)
+                .and_then(|w| list_read_as_dict(v, w, &child_path(path, k)))
+        }),
+        (Value::Array(g), Value::Array(r)) => g
+            .iter()
+            .zip(r)
+            .enumerate()
+            .find_map(|(i, (v, w))| list_read_as_dict(v, w, &format!("{path}[{i}]"))),
+        _ => None,
     }
 }
 

@@ -271,7 +271,8 @@ fn rows_at(py: Python<'_>, f: &Py<PyAny>, x0: &[f64], what: &str) -> PyResult<us
 ///     inequalities: `(g, jac)` likewise, for `g(x) <= 0`.
 ///     bounds: `(lower, upper)`, each `(n,)` (±inf for none).
 ///     hessian: `∇²f(x)` (positive semi-definite), else quasi-Newton.
-///     settings: a dict of `SqpSettings` fields (`max_iterations`, ...).
+///     settings: a dict of SQP settings, any subset of `default_settings("sqp")`'s
+///         keys (`max_iterations`, ...; docs/settings.md says what each means).
 ///
 /// Returns:
 ///     SqpResult: the point, its objective, and why the solver stopped.

@@ -286,7 +286,9 @@ where
 ///     model: a Python model or `StepEdgeModel()`.
 ///     belief: a `HistogramBelief` or `ParticleBelief` over the uncertain part.
 ///     known: the robot's known state, `(known_dim,)`.
-///     settings: a dict of planner settings (`samples`, `horizon`, ...).
+///     settings: a dict of planner settings, any subset of
+///         `default_settings("planner")`'s keys (`samples`, `horizon`, ...;
+///         docs/settings.md says what each means).
 ///     seed: the sampling stream's seed (a non-negative integer).
 ///     goal_radius, goal_probability: `r` (finite, `> 0`) and `ω`
 ///         (`0 < ω ≤ 1`) of `Θ`.
@@ -327,8 +329,10 @@ pub fn create_plan<'py>(
     let plan = if let Ok(h) = belief.cast::<HistogramBelief>() {
         let b = &h.get().inner;
         check_belief_dim(&model, b.dim())?;
-        let f = HistogramFilter::new(tracking(&model, static_world)?, b.grid().clone())?
-            .skip_negligible(histogram_settings(filter)?.skip_below)?;
+        let f = skip_below(
+            HistogramFilter::new(tracking(&model, static_world)?, b.grid().clone())?,
+            filter,
+        )?;
         plan_with(
             py,
             &model,
@@ -367,7 +371,7 @@ pub fn create_plan<'py>(
 
 /// The histogram filter's settings from Python (`filter=` with a
 /// histogram belief).
-#[derive(Debug, Default, serde::Deserialize)]
+#[derive(Debug, Default, serde::Deserialize, serde::Serialize)]
 #[serde(default, deny_unknown_fields)]
 struct HistogramSettings {
     /// `HistogramFilter::skip_negligible`'s fraction (0: none).
@@ -376,6 +380,22 @@ struct HistogramSettings {
 
 fn histogram_settings(filter: Option<&Bound<'_, PyAny>>) -> PyResultOf<HistogramSettings> {
     Ok(settings_from(filter, "histogram filter settings")?)
+}
+
+/// `filter` with `filter={"skip_below": r}` applied; a bad `r` is the
+/// core's error, named by its Python key.
+fn skip_below<M: slag_core::belief::TrackingModel>(
+    filter: HistogramFilter<M>,
+    settings: Option<&Bound<'_, PyAny>>,
+) -> PyResultOf<HistogramFilter<M>> {
+    let r = histogram_settings(settings)?.skip_below;
+    Ok(filter.skip_negligible(r).map_err(|e| match e {
+        slag_core::Error::InvalidArgument { reason, .. } => slag_core::Error::InvalidArgument {
+            field: "filter[\"skip_below\"]".into(),
+            reason,
+        },
+        other => other,
+    })?)
 }
 
 /// Records plans and updates of a controller run, and calls the user's
@@ -497,8 +517,11 @@ where
 ///     belief: the prior, a `HistogramBelief` or `ParticleBelief`.
 ///     world: an object with `known_state()` and `execute(u)` returning
 ///         `(known, z)` or a list of such pairs.
-///     settings: a dict of controller settings (`goal_radius`,
-///         `goal_probability`, `divergence`, `max_updates`, `planner`, ...).
+///     settings: a dict of controller settings, any subset of
+///         `default_settings("controller")`'s keys (`goal_radius`,
+///         `goal_probability`, `max_updates`, `planner`, ...; docs/settings.md
+///         says what each means, and that a goal beyond one plan's reach
+///         needs `planner.fallback_goal_distance`).
 ///     seed: the planner's sampling stream (a non-negative integer).
 ///     static_world: the uncertain part never moves.
 ///     filter: a dict of particle-filter settings (particle beliefs), or
@@ -558,8 +581,10 @@ pub fn run_controller<'py>(
     let (recorder, d) = if let Ok(h) = belief.cast::<HistogramBelief>() {
         let b = h.get().inner.clone();
         check_belief_dim(&model, b.dim())?;
-        let f = HistogramFilter::new(tracking(&model, static_world)?, b.grid().clone())?
-            .skip_negligible(histogram_settings(filter)?.skip_below)?;
+        let f = skip_below(
+            HistogramFilter::new(tracking(&model, static_world)?, b.grid().clone())?,
+            filter,
+        )?;
         let r = run_with(py, &model, &f, b, &mut world, settings, seed, on_update())?;
         out.set_item("belief", HistogramBelief { inner: r.belief })?;
         out.set_item("termination", to_python(py, &r.termination)?)?;
@@ -604,9 +629,36 @@ pub fn run_controller<'py>(
     Ok(out)
 }
 
+/// Every key of a group of settings with its default value, as a dict:
+/// `"controller"` (`run_controller(settings=...)`, with its `planner`
+/// group inside), `"planner"` (`create_plan(settings=...)`), `"sqp"`
+/// (`minimize(settings=...)`, `solve_dirtran(sqp=...)`),
+/// `"particle_filter"` and `"histogram_filter"` (`filter=...` with a
+/// particle or histogram belief). A settings dict may give any subset of
+/// these keys; docs/settings.md says what each one means.
+///
+/// Raises `ConfigError` for another `kind`.
+#[pyfunction]
+pub fn default_settings<'py>(py: Python<'py>, kind: &str) -> PyResultOf<Bound<'py, PyAny>> {
+    Ok(match kind {
+        "controller" => to_python(py, &ControllerSettings::default())?,
+        "planner" => to_python(py, &PlannerSettings::default())?,
+        "sqp" => to_python(py, &SqpSettings::default())?,
+        "particle_filter" => to_python(py, &ParticleFilterSettings::default())?,
+        "histogram_filter" => to_python(py, &HistogramSettings::default())?,
+        other => {
+            return Err(ConfigError::new_err(format!(
+                "kind: need \"controller\", \"planner\", \"sqp\", \"particle_filter\" or \"histogram_filter\", got {other:?}"
+            ))
+            .into());
+        }
+    })
+}
+
 /// Adds the planning functions to the module.
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(solve_dirtran, m)?)?;
     m.add_function(wrap_pyfunction!(create_plan, m)?)?;
-    m.add_function(wrap_pyfunction!(run_controller, m)?)
+    m.add_function(wrap_pyfunction!(run_controller, m)?)?;
+    m.add_function(wrap_pyfunction!(default_settings, m)?)
 }

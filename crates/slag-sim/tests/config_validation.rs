@@ -68,6 +68,25 @@ fn unknown_keys_are_errors_that_name_them() {
 }
 
 #[test]
+fn a_list_in_place_of_a_table_is_an_error_naming_it() {
+    // serde reads an array in a struct's place by position: `[60]` would
+    // set the laser's first field. It is refused, named by its path.
+    let laser = ScenarioConfig::from_toml_str("laser = [60]\n").unwrap_err();
+    assert_eq!(laser.field(), Some("laser"), "{laser}");
+    let nested = ScenarioConfig::from_toml_str("[filter]\ngrid = [1, 2]\n").unwrap_err();
+    assert_eq!(nested.field(), Some("filter.grid"), "{nested}");
+    let trial = slag_sim::trial::TrialConfig::from_toml_str("planner = [4, 8]\n").unwrap_err();
+    assert_eq!(trial.field(), Some("planner"), "{trial}");
+    assert!(trial.to_string().contains("array"), "{trial}");
+    let value =
+        slag_sim::trial::TrialConfig::from_toml_str("[planner]\ncontroller = 3\n").unwrap_err();
+    assert_eq!(value.field(), Some("planner.controller"), "{value}");
+    // Arrays where the configuration has arrays stay fine.
+    ScenarioConfig::from_toml_str("[filter.grid]\ns_m = { min = -0.12, max = 0.12, bins = 20 }\n")
+        .unwrap();
+}
+
+#[test]
 fn wrong_type_is_a_parse_error() {
     let result = ScenarioConfig::from_toml_str("[laser]\nnum_rays = \"sixty\"\n");
     assert!(matches!(result, Err(SimError::Parse { reason }) if reason.contains("num_rays")));

@@ -74,9 +74,13 @@ impl ScenarioConfig {
     /// it. Syntax errors, wrong types and unknown keys are
     /// [`SimError::Parse`] with the parser's message, which names the key.
     pub fn from_toml_str(text: &str) -> Result<Self, SimError> {
-        let config: Self = toml::from_str(text).map_err(|e| SimError::Parse {
+        let parse = |e: &dyn std::fmt::Display| SimError::Parse {
             reason: e.to_string(),
-        })?;
+        };
+        let patch: toml::Table = toml::from_str(text).map_err(|e| parse(&e))?;
+        let base = toml::Table::try_from(Self::default()).map_err(|e| parse(&e))?;
+        check_groups(&base, &patch, "")?;
+        let config: Self = toml::from_str(text).map_err(|e| parse(&e))?;
         config.validate()?;
         Ok(config)
     }
@@ -140,6 +144,39 @@ fn shorten_float(line: &str) -> std::borrow::Cow<'_, str> {
         }
         _ => line.into(),
     }
+}
+
+/// Checks that `patch` gives a table wherever `base` (a configuration
+/// written out) has one: serde would read an array or a value in a table's
+/// place by position (`planner = [4, 8]` setting the table's first two
+/// fields), so that is an error naming the key.
+pub(crate) fn check_groups(
+    base: &toml::Table,
+    patch: &toml::Table,
+    path: &str,
+) -> Result<(), SimError> {
+    for (key, value) in patch {
+        let here = if path.is_empty() {
+            key.clone()
+        } else {
+            format!("{path}.{key}")
+        };
+        if let Some(toml::Value::Table(group)) = base.get(key) {
+            match value {
+                toml::Value::Table(given) => check_groups(group, given, &here)?,
+                other => {
+                    return Err(SimError::invalid_config(
+                        here,
+                        format!(
+                            "is a table of settings (keys and values), got {}: {other}",
+                            other.type_str()
+                        ),
+                    ));
+                }
+            }
+        }
+    }
+    Ok(())
 }
 
 #[cfg(test)]

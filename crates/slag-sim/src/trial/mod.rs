@@ -83,6 +83,7 @@ impl TrialConfig {
             reason: e.to_string(),
         };
         let mut base = toml::Table::try_from(self).map_err(|e| parse(&e))?;
+        crate::config::check_groups(&base, &patch, "")?;
         merge(&mut base, patch);
         let config: Self = toml::Value::Table(base).try_into().map_err(|e| parse(&e))?;
         config.validate()?;
