@@ -299,3 +299,32 @@ def _documented_keys(kind):
     assert section, f"docs/settings.md has no table for {kind}"
     rows = [line for line in section.group(1).splitlines() if line.startswith("| `")]
     return {re.match(r"\| `([a-z_]+)`", row).group(1) for row in rows}
+
+
+# -- messages that name what is wrong ------------------------------------------
+
+
+def test_an_objective_of_one_element_arrays_is_read_as_its_value():
+    scalar = slag.minimize(lambda x: float((x[0] - 1.0) ** 2), [0.0])
+    array = slag.minimize(lambda x: np.array([(x[0] - 1.0) ** 2]), [0.0])
+    assert array.status == scalar.status == "converged"
+    assert array.x[0] == scalar.x[0]
+
+
+@pytest.mark.parametrize(("value", "shown"), [(None, "NoneType"), (np.zeros(2), "ndarray of shape \\(2,\\)")])
+def test_an_objective_that_returns_no_number_is_a_type_error_saying_so(value, shown):
+    with pytest.raises(TypeError, match=rf"objective f\(x\) must return a real number, got {shown}"):
+        slag.minimize(lambda x: value, [0.0])
+
+
+def test_a_non_finite_known_state_is_named_known(prior):
+    with pytest.raises(slag.NonFiniteError, match=r"in known$"):
+        slag.create_plan(StepEdge(), prior, [math.nan])
+
+
+def test_nan_action_bounds_say_they_need_numbers(prior):
+    class NanBounds(StepEdge):
+        action_bounds = ([math.nan], [0.1])
+
+    with pytest.raises(slag.ConfigError, match=r"action bounds\[0\].*need numbers"):
+        slag.create_plan(NanBounds(), prior, [START])

@@ -25,6 +25,30 @@ fn call_y<T>(
     })
 }
 
+/// The objective's return value as a float: a Python real number, or an
+/// array of one element (as `scipy.optimize.minimize` accepts); anything
+/// else is a `TypeError` saying what the objective returned.
+fn objective_value(r: &Bound<'_, PyAny>) -> PyResult<f64> {
+    if let Ok(v) = r.extract::<f64>() {
+        return Ok(v);
+    }
+    let size_one = r
+        .getattr("size")
+        .and_then(|s| s.extract::<usize>())
+        .is_ok_and(|n| n == 1);
+    if size_one && let Ok(v) = r.call_method0("item").and_then(|item| item.extract::<f64>()) {
+        return Ok(v);
+    }
+    let shape = r
+        .getattr("shape")
+        .map(|s| format!(" of shape {s}"))
+        .unwrap_or_default();
+    Err(pyo3::exceptions::PyTypeError::new_err(format!(
+        "objective f(x) must return a real number, got {}{shape}",
+        crate::convert::type_name(r)
+    )))
+}
+
 /// A Jacobian or Hessian from Python: a dense `(rows, cols)` array, a
 /// `(row_indices, col_indices, values)` triplet, or anything with `.tocoo()`
 /// (a scipy sparse matrix).
@@ -116,7 +140,7 @@ impl NonlinearProgram for PyProgram {
         (self.lower.clone(), self.upper.clone())
     }
     fn objective(&self, y: &[f64]) -> Result<f64> {
-        call_y(&self.objective, y, "objective", |r| r.extract::<f64>())
+        call_y(&self.objective, y, "objective", objective_value)
     }
     fn gradient(&self, y: &[f64], grad: &mut [f64]) -> Result<()> {
         match &self.gradient {

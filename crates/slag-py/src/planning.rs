@@ -239,7 +239,9 @@ fn tracking(model: &AnyModel, static_world: bool) -> PyResultOf<Tracking> {
 }
 
 fn known_arg(obj: &Bound<'_, PyAny>, model: &AnyModel) -> PyResultOf<Vec<f64>> {
-    Ok(read_vector(obj, "known", Some(model.layout().known))?)
+    let known = read_vector(obj, "known", Some(model.layout().known))?;
+    slag_core::error::check_finite("known", &known)?;
+    Ok(known)
 }
 
 fn check_belief_dim(model: &AnyModel, d: usize) -> PyResultOf<()> {

@@ -37,7 +37,13 @@ impl ActionBounds {
         check_len("action lower bounds", m, self.lower.len())?;
         check_len("action upper bounds", m, self.upper.len())?;
         for (j, (lo, hi)) in self.lower.iter().zip(&self.upper).enumerate() {
-            if lo.is_nan() || hi.is_nan() || lo > hi {
+            if lo.is_nan() || hi.is_nan() {
+                return Err(Error::invalid(
+                    format!("action bounds[{j}]"),
+                    format!("need numbers (±∞ for no bound), got NaN in [{lo}, {hi}]"),
+                ));
+            }
+            if lo > hi {
                 return Err(Error::invalid(
                     format!("action bounds[{j}]"),
                     format!("need lower ≤ upper, got [{lo}, {hi}]"),
