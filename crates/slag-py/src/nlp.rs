@@ -36,7 +36,11 @@ fn objective_value(r: &Bound<'_, PyAny>) -> PyResult<f64> {
         .getattr("size")
         .and_then(|s| s.extract::<usize>())
         .is_ok_and(|n| n == 1);
-    if size_one && let Ok(v) = r.call_method0("item").and_then(|item| item.extract::<f64>()) {
+    if size_one
+        && let Ok(v) = r
+            .call_method0("item")
+            .and_then(|item| item.extract::<f64>())
+    {
         return Ok(v);
     }
     let shape = r
