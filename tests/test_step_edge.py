@@ -168,7 +168,7 @@ def test_a_histogram_run_can_skip_negligible_cells(prior):
     assert skipping.calls < exact.calls, (skipping.calls, exact.calls)
     with pytest.raises(slag.ConfigError, match="skip_below"):
         slag.run_controller(RUST, prior, StepEdgeWorld(0.093), filter={"skip_below": "x"})
-    with pytest.raises(slag.SlagError, match="negligible"):
+    with pytest.raises(slag.ConfigError, match=r'filter\["skip_below"\].*need a value in \[0, 1\)'):
         slag.run_controller(RUST, prior, StepEdgeWorld(0.093), filter={"skip_below": 1.5})
 
 
