@@ -72,7 +72,9 @@ pub struct ScenarioConfig {
 impl ScenarioConfig {
     /// Parses a TOML text (missing keys take their defaults) and validates
     /// it. Syntax errors, wrong types and unknown keys are
-    /// [`SimError::Parse`] with the parser's message, which names the key.
+    /// [`SimError::Parse`] with the parser's message, which names the key;
+    /// a value or array in place of a table (which serde would read by
+    /// position) is an invalid configuration naming it.
     pub fn from_toml_str(text: &str) -> Result<Self, SimError> {
         let parse = |e: &dyn std::fmt::Display| SimError::Parse {
             reason: e.to_string(),
