@@ -182,3 +182,22 @@ def test_particle_belief_controller_run():
     assert isinstance(run["belief"], slag.ParticleBelief)
     assert run["termination"] in ("goal_reached", "update_limit", "plan_limit")
     assert run["updates"] >= 1
+
+
+def test_a_particle_beliefs_covariance_is_the_weighted_sample_covariance():
+    rng = np.random.default_rng(4)
+    particles = rng.standard_normal((500, 2)) @ np.array([[1.0, 0.3], [0.0, 0.5]])
+    log_weights = rng.standard_normal(500)
+    belief = slag.ParticleBelief(particles, seed=1, log_weights=log_weights)
+    w = np.exp(log_weights - log_weights.max())
+    w /= w.sum()
+    # numpy's, with the weights as probabilities (no small-sample correction).
+    expected = np.cov(particles.T, aweights=w, bias=True)
+    np.testing.assert_allclose(belief.covariance(), expected, rtol=1e-10, atol=1e-14)
+
+
+def test_beliefs_print_what_they_hold(prior):
+    shown = repr(prior)
+    assert shown.startswith("HistogramBelief(bins [200] over [-0.25] to [0.25], mode [")
+    particles = slag.ParticleBelief(np.zeros((10, 1)), seed=0)
+    assert repr(particles).startswith("ParticleBelief(10 particles, dimension 1, effective sample size 10.0")

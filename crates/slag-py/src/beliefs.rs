@@ -162,6 +162,17 @@ impl HistogramBelief {
         array(py, c.transpose().as_slice().to_vec(), &[d, d])
     }
 
+    fn __repr__(&self) -> String {
+        let grid = self.inner.grid();
+        format!(
+            "HistogramBelief(bins {:?} over {:?} to {:?}, mode {:?})",
+            grid.bins(),
+            grid.lower(),
+            grid.upper(),
+            self.inner.mode().as_slice()
+        )
+    }
+
     /// `D_KL[self ‖ other]` in nats.
     fn kl_divergence(&self, other: &Self) -> PyResultOf<f64> {
         Ok(self.inner.kl_divergence(&other.inner)?)
@@ -265,6 +276,23 @@ impl ParticleBelief {
     /// The weighted mean, `(d,)`.
     fn mean<'py>(&self, py: Python<'py>) -> Bound<'py, PyAny> {
         vector(py, self.inner.mean().as_slice().to_vec()).into_any()
+    }
+
+    /// The weighted covariance, `(d, d)`.
+    fn covariance<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let c = self.inner.covariance();
+        let d = c.nrows();
+        array(py, c.transpose().as_slice().to_vec(), &[d, d])
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "ParticleBelief({} particles, dimension {}, effective sample size {:.1}, mean {:?})",
+            self.inner.len(),
+            self.inner.dim(),
+            self.inner.effective_sample_size(),
+            self.inner.mean().as_slice()
+        )
     }
 
     /// The probability within Euclidean distance `radius` of `centre`.
