@@ -201,3 +201,25 @@ def test_beliefs_print_what_they_hold(prior):
     assert shown.startswith("HistogramBelief(bins [200] over [-0.25] to [0.25], mode [")
     particles = slag.ParticleBelief(np.zeros((10, 1)), seed=0)
     assert repr(particles).startswith("ParticleBelief(10 particles, dimension 1, effective sample size 10.0")
+
+
+@pytest.mark.parametrize("kind", ["histogram", "particle"])
+def test_on_update_sees_a_copy_of_each_belief(prior, kind):
+    """The callback's belief is the one after the update: its mode is the
+    update's `mode`, and after the last update it is the run's final belief."""
+    if kind == "particle":
+        rng = np.random.default_rng(0)
+        start = slag.ParticleBelief((rng.choice([-0.1, 0.1], 200) + 0.03 * rng.standard_normal(200))[:, None], seed=1)
+    else:
+        start = prior
+    seen = []
+    run = slag.run_controller(
+        RUST, start, StepEdgeWorld(0.093, seed=5), seed=7, settings={"max_updates": 25}, on_update=seen.append
+    )
+    assert len(seen) == run["updates"]
+    for update in seen:
+        np.testing.assert_array_equal(update["belief"].mode(), update["mode"])
+    final = run["belief"]
+    np.testing.assert_array_equal(seen[-1]["belief"].mean(), final.mean())
+    # Copies: the first update's belief is not the last's.
+    assert not np.array_equal(seen[0]["belief"].mean(), final.mean())

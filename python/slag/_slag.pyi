@@ -305,7 +305,9 @@ def run_controller(
     docs/settings.md says what each means, and that a goal beyond one
     plan's reach needs ``planner.fallback_goal_distance``); ``seed`` (a non-negative integer)
     seeds the planner's sampling. ``on_update(dict)`` is called after each
-    filter update; a truthy return stops the run (termination
+    filter update (``update``, ``known``, ``z``, ``action``, ``theta``,
+    ``mode``, ``plan``, ``step``, and ``belief``, a copy of the belief
+    after the update); a truthy return stops the run (termination
     ``"stopped"``), an exception stops it and is raised from here.
 
     Returns ``termination``, ``updates``, ``goal_probability``, ``belief``

@@ -311,6 +311,36 @@ impl ParticleBelief {
     }
 }
 
+/// A core belief as its Python class (a copy), for callbacks.
+pub trait ToPython {
+    /// The belief as a Python `HistogramBelief` or `ParticleBelief`.
+    fn to_python<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>>;
+}
+
+impl ToPython for CoreHistogram {
+    fn to_python<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        Ok(Bound::new(
+            py,
+            HistogramBelief {
+                inner: self.clone(),
+            },
+        )?
+        .into_any())
+    }
+}
+
+impl ToPython for CoreParticles {
+    fn to_python<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        Ok(Bound::new(
+            py,
+            ParticleBelief {
+                inner: self.clone(),
+            },
+        )?
+        .into_any())
+    }
+}
+
 /// Adds the belief classes to the module.
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<HistogramBelief>()?;

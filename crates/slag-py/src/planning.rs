@@ -418,7 +418,7 @@ struct Recorder {
     step: Vec<f64>,
 }
 
-impl<B: Belief> Observer<B> for Recorder {
+impl<B: Belief + crate::beliefs::ToPython> Observer<B> for Recorder {
     fn on_plan(&mut self, _index: usize, plan: &Plan<B>) {
         self.plans.push(PlanData::from(plan));
     }
@@ -443,6 +443,7 @@ impl<B: Belief> Observer<B> for Recorder {
                 update.set_item("mode", vector(py, last(&self.mode)))?;
                 update.set_item("plan", e.plan)?;
                 update.set_item("step", e.step)?;
+                update.set_item("belief", e.belief.to_python(py)?)?;
                 callback.bind(py).call1((update,))?.is_truthy()
             });
             match asked {
@@ -486,7 +487,7 @@ fn run_with<F: BayesFilter + Sync>(
     on_update: Option<Py<PyAny>>,
 ) -> PyResultOf<RunData<F::Belief>>
 where
-    F::Belief: Send,
+    F::Belief: Send + crate::beliefs::ToPython,
 {
     without_gil(py, || {
         let controller = Controller::new(model, model, model, filter, settings)?;
@@ -532,7 +533,8 @@ where
 ///         probability; default 0, every cell).
 ///     on_update: called after each filter update with a dict (`update`,
 ///         its index in this run; `known`, `z`, `action`, `theta`, `mode`,
-///         `plan`, `step`). A truthy return stops the run once the current
+///         `plan`, `step`, and `belief`, a copy of the belief after the
+///         update). A truthy return stops the run once the current
 ///         action's remaining measurements are filtered (termination
 ///         `"stopped"`); call `run_controller` again with the returned
 ///         belief to continue. An exception it raises stops the run and is
