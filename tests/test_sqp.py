@@ -121,3 +121,30 @@ def test_bad_settings_raise_config_error():
         solve_hs71(settings={"initial_trust_radius": -1.0})
     with pytest.raises(slag.ConfigError):
         solve_hs71(bounds=(5 * np.ones(4), np.ones(4)))
+
+
+def test_the_multipliers_follow_the_documented_sign_convention():
+    """min x0 + x1 on the circle x0² + x1² = 2, then also with x0 >= 0.5
+    (written 0.5 - x0 <= 0, active at the optimum): the multipliers are the
+    analytic KKT ones of the stubs' convention ∇f + Jᵀλ + Gᵀν = 0, ν ≥ 0."""
+    f = lambda x: float(x[0] + x[1])
+    grad = lambda x: np.array([1.0, 1.0])
+    c = lambda x: np.array([x[0] ** 2 + x[1] ** 2 - 2.0])
+    jc = lambda x: np.array([[2 * x[0], 2 * x[1]]])
+    # Equality alone: at (-1, -1), 1 + λ·(-2) = 0, so λ = 0.5.
+    r = slag.minimize(f, [-0.5, -1.5], gradient=grad, equalities=(c, jc))
+    assert r.converged
+    np.testing.assert_allclose(r.x, [-1.0, -1.0], atol=1e-6)
+    np.testing.assert_allclose(r.equality_multipliers, [0.5], atol=1e-6)
+    # With 0.5 - x0 <= 0 active: optimum (0.5, -√1.75); stationarity
+    # 1 + 2·0.5·λ - ν = 0 and 1 + 2·x1·λ = 0.
+    g = lambda x: np.array([0.5 - x[0]])
+    jg = lambda x: np.array([[-1.0, 0.0]])
+    r = slag.minimize(f, [1.0, -1.0], gradient=grad, equalities=(c, jc), inequalities=(g, jg))
+    assert r.converged
+    x1 = -np.sqrt(1.75)
+    np.testing.assert_allclose(r.x, [0.5, x1], atol=1e-6)
+    lam = -1.0 / (2 * x1)
+    np.testing.assert_allclose(r.equality_multipliers, [lam], atol=1e-6)
+    np.testing.assert_allclose(r.inequality_multipliers, [1.0 + lam], atol=1e-6)
+    assert r.inequality_multipliers[0] > 0

@@ -148,7 +148,10 @@ class SqpResult:
     iterations: int
     qp_solves: int
     equality_multipliers: FloatArray
+    """``λ`` of ``equalities(x) = 0``, from the last QP, with the convention
+    ``∇f + Jᵀλ + Gᵀν = 0`` at a solution away from the bounds."""
     inequality_multipliers: FloatArray
+    """``ν ≥ 0`` of ``inequalities(x) <= 0``, from the last QP."""
 
 Matrix = ArrayLike | tuple[ArrayLike, ArrayLike, ArrayLike] | Any
 VectorFn = Callable[[FloatArray], ArrayLike]
