@@ -406,3 +406,40 @@ fn a_filter_over_another_layout_is_refused_when_the_controller_is_built() {
     .unwrap();
     Controller::new(&StepEdge, &StepEdge, &StepEdge, &own, trial_settings()).unwrap();
 }
+
+// -- 8. Samples of different robots -------------------------------------------
+
+#[test]
+fn samples_whose_known_parts_differ_are_refused_naming_the_sample() {
+    use slag_core::planner::{DirectTranscription, ShootingTranscription, WeightForm};
+    let same = vec![dvector![0.0, 0.1], dvector![0.0, -0.1]];
+    let moved = vec![dvector![0.0, 0.1], dvector![0.0, -0.1], dvector![0.5, 0.0]];
+    DirectTranscription::new(
+        &StepEdge,
+        &StepEdge,
+        Some(&StepEdge),
+        same.clone(),
+        5,
+        0.5,
+        WeightForm::Log,
+    )
+    .unwrap();
+    let err = DirectTranscription::new(
+        &StepEdge,
+        &StepEdge,
+        Some(&StepEdge),
+        moved.clone(),
+        5,
+        0.5,
+        WeightForm::Log,
+    )
+    .err()
+    .unwrap();
+    assert_invalid(&err, "samples[2]");
+    assert!(err.to_string().contains("known part"), "{err}");
+    let err = ShootingTranscription::new(&StepEdge, &StepEdge, Some(&StepEdge), moved, 5, 0.5)
+        .err()
+        .unwrap();
+    assert_invalid(&err, "samples[2]");
+    ShootingTranscription::new(&StepEdge, &StepEdge, Some(&StepEdge), same, 5, 0.5).unwrap();
+}

@@ -57,7 +57,7 @@ where
     G: Goal + ?Sized,
 {
     /// Problem 1 with samples `samples` (`samples[0]` the hypothesis, whole
-    /// states), `knots = T ≥ 2` knots (so `T − 1` actions), action-cost
+    /// states sharing its known part), `knots = T ≥ 2` knots (so `T − 1` actions), action-cost
     /// weight `alpha ≥ 0`, and the goal constraint when `goal` is given.
     pub fn new(
         dynamics: &'a D,
@@ -84,9 +84,21 @@ where
                 "action dimension must be at least 1",
             ));
         }
+        let known = dynamics.layout().known;
         for (i, s) in samples.iter().enumerate() {
             check_len(&format!("samples[{i}]"), n, s.len())?;
             crate::error::check_finite(&format!("samples[{i}]"), s.as_slice())?;
+            // One robot: every sample shares the hypothesis's known part.
+            let (this, first) = (&s.as_slice()[..known], &samples[0].as_slice()[..known]);
+            if this != first {
+                return Err(Error::invalid(
+                    format!("samples[{i}]"),
+                    format!(
+                        "its known part {this:?} differs from the hypothesis's (samples[0]) {first:?}: \
+                         the samples differ in the uncertain part only"
+                    ),
+                ));
+            }
         }
         let bounds = dynamics.action_bounds();
         bounds.validate(m)?;
