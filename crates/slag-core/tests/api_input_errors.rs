@@ -185,12 +185,16 @@ impl TrackingModel for NothingToTrack {
     }
 }
 
-/// A one-dimensional tracking model on the trait's default batch.
-struct OneDimension;
+/// A tracking model over a known position and `n` uncertain coordinates
+/// (reading the first), on the trait's default batch.
+struct Uncertain(usize);
 
-impl TrackingModel for OneDimension {
+/// The one-dimensional one.
+const ONE_DIMENSION: Uncertain = Uncertain(1);
+
+impl TrackingModel for Uncertain {
     fn layout(&self) -> StateLayout {
-        StateLayout::new(1, 1)
+        StateLayout::new(1, self.0)
     }
     fn expected_observation(&self, known: &[f64], uncertain: &[f64]) -> Result<DVector<f64>> {
         Ok(dvector![uncertain[0] - known[0]])
@@ -220,11 +224,11 @@ fn a_layout_without_an_uncertain_part_is_refused_where_the_model_is_built() {
 #[test]
 fn the_default_likelihood_batch_checks_the_states_against_its_output() {
     let mut out = [0.0; 2];
-    let err = OneDimension
+    let err = ONE_DIMENSION
         .log_likelihood_batch(&[0.0], &[1.0], &[1.0], &mut out)
         .unwrap_err();
     assert_dimension(&err, "states", 2, 1);
-    OneDimension
+    ONE_DIMENSION
         .log_likelihood_batch(&[0.0], &[1.0, 3.0], &[1.0], &mut out)
         .unwrap();
     assert_eq!(out, [0.0, -2.0]);
@@ -356,27 +360,11 @@ fn nan_from_the_world_is_blamed_on_the_world() {
 
 // -- 7. A filter built for another problem ---------------------------------
 
-/// A tracking model over a known position and two uncertain coordinates.
-struct TwoUncertain;
-
-impl TrackingModel for TwoUncertain {
-    fn layout(&self) -> StateLayout {
-        StateLayout::new(1, 2)
-    }
-    fn expected_observation(&self, known: &[f64], uncertain: &[f64]) -> Result<DVector<f64>> {
-        Ok(dvector![uncertain[0] - known[0]])
-    }
-    fn log_likelihood(&self, known: &[f64], uncertain: &[f64], z: &[f64]) -> Result<f64> {
-        let r = z[0] - (uncertain[0] - known[0]);
-        Ok(-0.5 * r * r)
-    }
-}
-
 #[test]
 fn a_filter_over_another_layout_is_refused_when_the_controller_is_built() {
     // Step-edge is (1 known, 1 uncertain): a 2-D filter cannot track it.
     let grid = std::sync::Arc::new(Grid::new(vec![0.0, 0.0], vec![1.0, 1.0], vec![4, 4]).unwrap());
-    let histogram = HistogramFilter::new(TwoUncertain, grid).unwrap();
+    let histogram = HistogramFilter::new(Uncertain(2), grid).unwrap();
     let err = Controller::new(
         &StepEdge,
         &StepEdge,
@@ -387,7 +375,7 @@ fn a_filter_over_another_layout_is_refused_when_the_controller_is_built() {
     .err()
     .unwrap();
     assert_dimension(&err, "filter's uncertain dimension", 1, 2);
-    let particles = ParticleFilter::new(TwoUncertain, ParticleFilterSettings::default()).unwrap();
+    let particles = ParticleFilter::new(Uncertain(2), ParticleFilterSettings::default()).unwrap();
     let err = Controller::new(
         &StepEdge,
         &StepEdge,
@@ -400,7 +388,7 @@ fn a_filter_over_another_layout_is_refused_when_the_controller_is_built() {
     assert_dimension(&err, "filter's uncertain dimension", 1, 2);
     // A filter over step-edge's own layout is accepted.
     let own = HistogramFilter::new(
-        OneDimension,
+        ONE_DIMENSION,
         std::sync::Arc::new(Grid::new(vec![0.0], vec![1.0], vec![4]).unwrap()),
     )
     .unwrap();
