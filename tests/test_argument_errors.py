@@ -266,10 +266,10 @@ def test_a_bad_skip_below_is_named_by_its_key(prior):
 
 
 @pytest.mark.parametrize("kind", ["controller", "planner", "sqp", "particle_filter", "histogram_filter"])
-def test_default_settings_are_accepted_back_and_name_every_key(kind):
+def test_docs_settings_md_documents_exactly_the_keys_of_default_settings(kind):
     defaults = slag.default_settings(kind)
     assert isinstance(defaults, dict) and defaults
-    # Every documented key is one the settings accept.
+    # The hand-written table and the settings the core accepts agree.
     documented = _documented_keys(kind)
     assert documented == set(defaults), f"docs/settings.md `{kind}` table: {documented ^ set(defaults)}"
 

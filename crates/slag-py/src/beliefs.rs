@@ -157,9 +157,7 @@ impl HistogramBelief {
 
     /// The covariance, `(d, d)`.
     fn covariance<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        let c = self.inner.covariance();
-        let d = c.nrows();
-        array(py, c.transpose().as_slice().to_vec(), &[d, d])
+        matrix_array(py, &self.inner.covariance())
     }
 
     fn __repr__(&self) -> String {
@@ -280,9 +278,7 @@ impl ParticleBelief {
 
     /// The weighted covariance, `(d, d)`.
     fn covariance<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        let c = self.inner.covariance();
-        let d = c.nrows();
-        array(py, c.transpose().as_slice().to_vec(), &[d, d])
+        matrix_array(py, &self.inner.covariance())
     }
 
     fn __repr__(&self) -> String {
@@ -309,6 +305,15 @@ impl ParticleBelief {
     fn __len__(&self) -> usize {
         self.inner.len()
     }
+}
+
+/// A matrix as a `(rows, cols)` numpy array (nalgebra stores columns first).
+fn matrix_array<'py>(py: Python<'py>, m: &nalgebra::DMatrix<f64>) -> PyResult<Bound<'py, PyAny>> {
+    array(
+        py,
+        m.transpose().as_slice().to_vec(),
+        &[m.nrows(), m.ncols()],
+    )
 }
 
 /// A core belief as its Python class (a copy), for callbacks.

@@ -57,8 +57,9 @@ where
     G: Goal + ?Sized,
 {
     /// Problem 1 with samples `samples` (`samples[0]` the hypothesis, whole
-    /// states sharing its known part), `knots = T ≥ 2` knots (so `T − 1` actions), action-cost
-    /// weight `alpha ≥ 0`, and the goal constraint when `goal` is given.
+    /// states sharing its known part), `knots = T ≥ 2` knots (so `T − 1`
+    /// actions), action-cost weight `alpha ≥ 0`, and the goal constraint
+    /// when `goal` is given.
     pub fn new(
         dynamics: &'a D,
         observation: &'a O,
