@@ -10,8 +10,9 @@ The box scenario (SLAG, simultaneous localisation and grasping)::
 
 The planner on your own problem: write a model in Python (see
 ``slag.StepEdgeModel`` for the Rust reference and ``examples/`` for the same
-domain in Python), then ``slag.solve_dirtran``, ``slag.create_plan`` or
-``slag.run_controller``. The SQP solver on its own: ``slag.minimize``.
+domain in Python), check the derivatives it supplies with
+``slag.check_derivatives``, then ``slag.solve_dirtran``, ``slag.create_plan``
+or ``slag.run_controller``. The SQP solver on its own: ``slag.minimize``.
 
 Errors: slag's own are ``slag.SlagError`` subclasses (``ConfigError``,
 ``DimensionError``, ``NonFiniteError``, ``ModelError``, ``BeliefError``,
@@ -43,6 +44,7 @@ from ._slag import (
     StepEdgeModel,
     TrialResult,
     __version__,
+    check_derivatives,
     create_plan,
     default_config_toml,
     default_settings,
@@ -71,6 +73,7 @@ __all__ = [
     "StepEdgeModel",
     "TrialResult",
     "__version__",
+    "check_derivatives",
     "create_plan",
     "default_config_toml",
     "default_settings",

@@ -2,7 +2,7 @@
 
 from collections.abc import Callable, Sequence
 from os import PathLike
-from typing import Any, Literal
+from typing import Any, Literal, TypedDict
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -244,6 +244,43 @@ class ParticleBelief:
 
 Model = StepEdgeModel | ModelProtocol
 Belief = HistogramBelief | ParticleBelief
+
+class DerivativeCheck(TypedDict):
+    name: str
+    max_error: float
+    entry: tuple[int, ...]
+    analytic: float
+    finite_difference: float
+    passed: bool
+
+def check_derivatives(
+    model: Model, x: ArrayLike, u: ArrayLike, *, tolerance: float = 1e-6
+) -> list[DerivativeCheck]:
+    """Compares each derivative the model supplies with finite differences
+    at the state ``x`` (``n``) and action ``u`` (``m``), before planning
+    with it: a wrong Jacobian does not fail loudly, the SQP just plans
+    badly.
+
+    One dict per supplied derivative, in the order ``dynamics_jacobians A``,
+    ``dynamics_jacobians B``, ``observation_jacobian``,
+    ``observation_jacobian_derivatives``, ``goal_jacobian``: ``max_error``
+    is the largest ``|a - d| / (1 + |d|)`` over the entries (``a`` the
+    model's value, ``d`` a Richardson-extrapolated central difference with
+    step ``1e-4 * max(1, |x_j|)``), ``entry`` the worst entry's index
+    (``(row, column)``, or ``(j, row, column)`` for ``∂H/∂x_j``),
+    ``analytic`` and ``finite_difference`` its two values, ``passed``
+    whether ``max_error <= tolerance``. Derivatives the model leaves out are
+    finite differences already and are not listed (``[]`` if it supplies
+    none). ``observation_jacobian_derivatives`` is compared with
+    differences of ``observation_jacobian``, so a wrong ``H`` shows in both.
+    Features narrower than ~1 % of the state's scale need the state
+    rescaled, not the tolerance raised.
+
+    Raises ``ConfigError`` for a negative or non-finite ``tolerance``,
+    ``DimensionError`` if ``x`` or ``u`` has the wrong length or a
+    derivative the wrong shape, ``NonFiniteError`` for NaN in ``x``, ``u``
+    or a model output; an exception in the model's own code as itself.
+    """
 
 def solve_dirtran(
     model: Model,

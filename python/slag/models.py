@@ -27,7 +27,8 @@ class ModelProtocol(Protocol):
     (lower, upper)``, ``dynamics_jacobians(x, u) -> (A (n, n), B (n, m))``,
     ``observation_jacobian(x) -> (p, n)``,
     ``observation_jacobian_derivatives(x) -> (n, p, n)`` and
-    ``goal_jacobian(x) -> (d, n)``.
+    ``goal_jacobian(x) -> (d, n)``. ``slag.check_derivatives(model, x, u)``
+    compares those a model supplies with finite differences.
     """
 
     # Read-only members (properties here), so that a model may define them

@@ -4,6 +4,7 @@
 //! A thin shell over slag-core and slag-sim:
 //! * [`scenario`]: the box trial's configuration, one trial, the experiment;
 //! * [`nlp`]: the SQP solver on a program given as Python callables;
+//! * [`derivatives`]: a model's derivatives against finite differences;
 //! * [`models`], [`beliefs`], [`planning`]: Python-defined models, numpy-backed
 //!   beliefs, DirTran, `CreatePlan` and the re-planning controller;
 //! * [`errors`]: the exception hierarchy and the bridge from Rust errors.
@@ -13,6 +14,7 @@
 
 pub mod beliefs;
 pub mod convert;
+pub mod derivatives;
 pub mod errors;
 pub mod models;
 pub mod nlp;
@@ -33,6 +35,7 @@ fn _slag(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<nlp::SqpResult>()?;
     m.add_function(wrap_pyfunction!(nlp::minimize, m)?)?;
     models::register(m)?;
+    m.add_function(wrap_pyfunction!(derivatives::check_derivatives, m)?)?;
     beliefs::register(m)?;
     planning::register(m)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;

@@ -100,6 +100,40 @@ fn optional_method(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Option<Py<PyA
     }
 }
 
+/// Which derivatives a model supplies itself (the others are finite
+/// differences).
+#[derive(Debug, Clone, Copy)]
+pub struct Supplied {
+    /// `dynamics_jacobians`.
+    pub dynamics: bool,
+    /// `observation_jacobian`.
+    pub observation: bool,
+    /// `observation_jacobian_derivatives`.
+    pub observation_second: bool,
+    /// `goal_jacobian`.
+    pub goal: bool,
+}
+
+impl AnyModel {
+    /// The derivatives the model supplies (all four for the step edge).
+    pub fn supplied(&self) -> Supplied {
+        match self {
+            AnyModel::StepEdge(_) => Supplied {
+                dynamics: true,
+                observation: true,
+                observation_second: true,
+                goal: true,
+            },
+            AnyModel::Python(m) => Supplied {
+                dynamics: m.dynamics_jacobians.is_some(),
+                observation: m.observation_jacobian.is_some(),
+                observation_second: m.observation_jacobian_derivatives.is_some(),
+                goal: m.goal_jacobian.is_some(),
+            },
+        }
+    }
+}
+
 impl PyModel {
     /// Reads the model's dimensions, bounds and noise, and looks up its methods.
     pub fn from_object(obj: &Bound<'_, PyAny>) -> PyResult<Self> {

@@ -6,12 +6,16 @@
 //! first. The planning models ([`Dynamics`], [`Observation`], [`Goal`]) act
 //! on the whole state; beliefs are over the uncertain part only.
 
+mod derivative_check;
 mod dynamics;
 mod finite_difference;
 mod goal;
 mod layout;
 mod observation;
 
+pub use derivative_check::{
+    DEFAULT_TOLERANCE, DerivativeCheck, check_dynamics, check_goal, check_model, check_observation,
+};
 pub use dynamics::{ActionBounds, Dynamics};
 pub(crate) use dynamics::{checked_jacobians, checked_step};
 pub use finite_difference::{finite_difference_jacobian, finite_difference_jacobian_derivatives};
