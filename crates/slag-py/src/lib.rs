@@ -7,7 +7,8 @@
 //! * [`derivatives`]: a model's derivatives against finite differences;
 //! * [`models`], [`beliefs`], [`planning`]: Python-defined models, numpy-backed
 //!   beliefs, DirTran, `CreatePlan` and the re-planning controller;
-//! * [`errors`]: the exception hierarchy and the bridge from Rust errors.
+//! * [`errors`]: the exception hierarchy and the bridge from Rust errors;
+//! * [`interrupt`]: Ctrl-C during a trial or an experiment.
 //!
 //! Every function releases the GIL while Rust works (a Python model
 //! re-acquires it per callback) and catches panics, so none reaches Python.
@@ -16,6 +17,7 @@ pub mod beliefs;
 pub mod convert;
 pub mod derivatives;
 pub mod errors;
+pub mod interrupt;
 pub mod models;
 pub mod nlp;
 pub mod planning;

@@ -3,6 +3,7 @@
 use std::path::PathBuf;
 use std::str::FromStr;
 use std::sync::Mutex;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 use numpy::PyArray1;
 use pyo3::prelude::*;
@@ -13,16 +14,15 @@ use slag_sim::experiment::{
 };
 use slag_sim::geometry::BoxPose;
 use slag_sim::trial::{
-    TrialConfig, TrialResult as SimTrialResult, TrialSummary, run_trial as sim_run_trial,
+    TrialConfig, TrialResult as SimTrialResult, TrialSink, TrialSummary, run_trial_observed,
 };
 
 use crate::convert::{
     first_seed_arg, from_toml, jobs_arg, rows_array, seed_arg, to_python, to_toml, trials_arg,
     type_name, vector,
 };
-use crate::errors::{
-    ConfigError, DimensionError, Failure, PyResultOf, SlagError, guarded, without_gil,
-};
+use crate::errors::{ConfigError, DimensionError, Failure, PyResultOf, SlagError, guarded};
+use crate::interrupt::interruptible;
 
 /// The belief's coordinates, in state order: the keys of
 /// `TrialResult.marginals` and `TrialResult.marginal_centres`.
@@ -567,7 +567,8 @@ impl TrialResult {
     }
 }
 
-/// Runs one box trial (the GIL is released while it runs).
+/// Runs one box trial (the GIL is released while it runs; Ctrl-C stops it
+/// after the filter update under way and raises `KeyboardInterrupt`).
 ///
 /// Args:
 ///     config: a `Config`, a dict patch over the defaults, or `None`.
@@ -591,18 +592,36 @@ pub fn run_trial(
 ) -> PyResultOf<TrialResult> {
     let config = config_arg(config)?;
     let contingency = contingency_arg(contingency)?;
-    let inner = without_gil(py, || Ok(sim_run_trial(&config, contingency, seed)?))?;
+    let stop = AtomicBool::new(false);
+    let inner = interruptible(py, &stop, || {
+        Ok(run_trial_observed(
+            &config,
+            contingency,
+            seed,
+            &mut StopFlag(&stop),
+        )?)
+    })?;
     Ok(TrialResult {
         inner,
         config: Some(config),
     })
 }
 
+/// A trial's sink that stops it once `interruptible` has seen a signal.
+struct StopFlag<'a>(&'a AtomicBool);
+
+impl TrialSink for StopFlag<'_> {
+    fn interrupted(&mut self) -> bool {
+        self.0.load(Ordering::SeqCst)
+    }
+}
+
 /// Reports finished trials to a Python callable; its first exception is
-/// kept and raised after the run.
+/// kept and raised after the run. `stop` (set on a signal) stops the run.
 struct PyProgress {
     callback: Option<Py<PyAny>>,
     error: Mutex<Option<PyErr>>,
+    stop: AtomicBool,
 }
 
 impl Progress for PyProgress {
@@ -631,13 +650,20 @@ impl Progress for PyProgress {
             }
         });
     }
+
+    fn interrupted(&self) -> bool {
+        self.stop.load(Ordering::SeqCst)
+    }
 }
 
 /// Runs the paper's experiment: seeds `first_seed..first_seed + trials`
 /// (`0..trials` by default) for each contingency on
 /// `jobs` threads, each trial written to `out` as it finishes (a re-run
 /// skips finished trials; an `out` holding another configuration's trials
-/// is a `ConfigError`), then the summary files (GIL released).
+/// is a `ConfigError`), then the summary files (GIL released). Ctrl-C stops
+/// the running trials after their filter update under way, starts no new
+/// one and raises `KeyboardInterrupt`; the finished trials stay in `out`
+/// for a re-run to skip.
 ///
 /// Args:
 ///     config: a `Config`, a dict patch, or `None`.
@@ -683,8 +709,9 @@ pub fn run_experiment<'py>(
     let reporter = PyProgress {
         callback: progress,
         error: Mutex::new(None),
+        stop: AtomicBool::new(false),
     };
-    let (all, summary) = without_gil(py, || {
+    let (all, summary) = interruptible(py, &reporter.stop, || {
         let all = sim_run_experiment(&plan, &reporter)?;
         let summary = summarise(&config, &all, &out)?;
         Ok((all, summary))

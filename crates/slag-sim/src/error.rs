@@ -71,6 +71,14 @@ pub enum SimError {
         /// The operating system's message.
         reason: String,
     },
+    /// The run was interrupted (its sink or progress reporter asked it to
+    /// stop, as the Python package does on Ctrl-C); `what` says where it
+    /// stopped and what was kept.
+    #[error("interrupted {what}")]
+    Interrupted {
+        /// Where it stopped and what was kept.
+        what: String,
+    },
     /// One trial of an experiment failed with `error`.
     #[error("{contingency} seed {seed}: {error}")]
     Trial {

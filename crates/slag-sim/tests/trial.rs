@@ -734,3 +734,95 @@ fn an_experiments_failed_trial_names_its_seed() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// Asks to stop once `after` questions have been asked, or once `done`
+/// trials have finished.
+#[derive(Default)]
+struct StopAfter {
+    asked: Mutex<usize>,
+    after: Option<usize>,
+    finished: Mutex<usize>,
+    done: Option<usize>,
+}
+impl Progress for StopAfter {
+    fn trial_done(&self, _s: &TrialSummary, _cached: bool) {
+        *self.finished.lock().unwrap() += 1;
+    }
+    fn interrupted(&self) -> bool {
+        let mut asked = self.asked.lock().unwrap();
+        *asked += 1;
+        self.after.is_some_and(|a| *asked > a)
+            || self
+                .done
+                .is_some_and(|d| *self.finished.lock().unwrap() >= d)
+    }
+}
+
+#[test]
+fn an_interrupted_trial_stops_after_the_update_that_asked() {
+    struct Stop(usize);
+    impl TrialSink for Stop {
+        fn on_update(&mut self, _record: &UpdateRecord) {
+            self.0 += 1;
+        }
+        fn interrupted(&mut self) -> bool {
+            self.0 >= 10
+        }
+    }
+    let config = TrialConfig::default();
+    let mut sink = Stop(0);
+    let err = run_trial_observed(&config, Contingency::Easy, 1, &mut sink).unwrap_err();
+    assert!(matches!(err, SimError::Interrupted { .. }), "{err:?}");
+    // The request comes after an update; the action's remaining
+    // measurements (at most `action_repeat`) are filtered first.
+    let repeat = config.planner.action_repeat;
+    assert!(
+        (10..10 + repeat).contains(&sink.0),
+        "{} updates streamed",
+        sink.0
+    );
+    assert!(
+        err.to_string().contains("interrupted after filter update"),
+        "{err}"
+    );
+}
+
+#[test]
+fn an_interrupted_experiment_keeps_its_finished_trials_and_names_them() {
+    let base = std::env::temp_dir().join(format!("slag-exp-stop-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&base);
+    let plan = |dir: &str| ExperimentPlan {
+        config: TrialConfig::default(),
+        contingencies: vec![Contingency::Easy],
+        trials: 3,
+        first_seed: 0,
+        jobs: 1,
+        out: base.join(dir),
+    };
+    let files = |dir: &str| {
+        std::fs::read_dir(base.join(dir).join("trials"))
+            .map(|d| d.count())
+            .unwrap_or(0)
+    };
+    // Stopped after the first trial: the second never starts.
+    let stop = StopAfter {
+        done: Some(1),
+        ..Default::default()
+    };
+    let err = run_experiment(&plan("after-one"), &stop).unwrap_err();
+    assert!(matches!(err, SimError::Interrupted { .. }), "{err:?}");
+    assert!(err.to_string().contains("after 1 of 3 trials"), "{err}");
+    assert!(err.to_string().contains("after-one"), "{err}");
+    assert_eq!(files("after-one"), 1);
+    // Stopped inside the first trial (the first question is asked before
+    // it starts): nothing finished, nothing written for it.
+    let stop = StopAfter {
+        after: Some(5),
+        ..Default::default()
+    };
+    let err = run_experiment(&plan("inside"), &stop).unwrap_err();
+    assert!(err.to_string().contains("after 0 of 3 trials"), "{err}");
+    assert_eq!(files("inside"), 0);
+    assert_eq!(*stop.finished.lock().unwrap(), 0);
+    let _ = std::fs::remove_dir_all(&base);
+}

@@ -26,13 +26,15 @@ pub use summary::{ContingencySummary, ExperimentSummary, summarise, wilson_inter
 
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
 use serde::{Deserialize, Serialize};
 
 use crate::contingency::Contingency;
 use crate::error::SimError;
-use crate::trial::{TrialConfig, TrialSummary, is_recorded_probability, run_trial};
+use crate::trial::{
+    TrialConfig, TrialSink, TrialSummary, is_recorded_probability, run_trial_observed,
+};
 
 /// The localisation error and goal probability per filter update of one
 /// trial: what the paper's Figure 3(c, d) plots.
@@ -125,6 +127,23 @@ pub trait Progress: Sync {
     /// finished trial's record that cannot be used, so the trial runs
     /// again).
     fn note(&self, _message: &str) {}
+    /// Asked before each trial and after each filter update of a running
+    /// one: `true` stops the run (the running trials end where they are,
+    /// no new one starts) and [`run_experiment`] returns
+    /// [`SimError::Interrupted`], the finished trials kept on disk for a
+    /// re-run to skip. Default: never.
+    fn interrupted(&self) -> bool {
+        false
+    }
+}
+
+/// A running trial's sink that asks `Progress` whether to stop.
+struct AskProgress<'a>(&'a dyn Progress);
+
+impl TrialSink for AskProgress<'_> {
+    fn interrupted(&mut self) -> bool {
+        self.0.interrupted()
+    }
 }
 
 /// No progress reporting.
@@ -258,11 +277,16 @@ pub fn run_experiment(
     let next = AtomicUsize::new(0);
     let results: Mutex<Vec<TrialSummary>> = Mutex::new(Vec::with_capacity(work.len()));
     let failure: Mutex<Option<SimError>> = Mutex::new(None);
+    let interrupted = AtomicBool::new(false);
     std::thread::scope(|scope| {
         for _ in 0..plan.jobs.min(work.len().max(1)) {
             scope.spawn(|| {
                 loop {
                     if failure.lock().map(|f| f.is_some()).unwrap_or(true) {
+                        return;
+                    }
+                    if interrupted.load(Ordering::SeqCst) || progress.interrupted() {
+                        interrupted.store(true, Ordering::SeqCst);
                         return;
                     }
                     let i = next.fetch_add(1, Ordering::SeqCst);
@@ -272,13 +296,13 @@ pub fn run_experiment(
                     let path = trial_file(&plan.out, "trials", c, seed);
                     let outcome = match finished(&plan.out, c, seed) {
                         Ok(Some(done)) => Ok((done, true)),
-                        Ok(None) => run_one(plan, c, seed, &path),
+                        Ok(None) => run_one(plan, c, seed, &path, progress),
                         Err((file, why)) => {
                             progress.note(&format!(
                                 "{}: {why}; running {c} seed {seed} again",
                                 file.display()
                             ));
-                            run_one(plan, c, seed, &path)
+                            run_one(plan, c, seed, &path, progress)
                         }
                     };
                     match outcome {
@@ -287,6 +311,10 @@ pub fn run_experiment(
                             if let Ok(mut r) = results.lock() {
                                 r.push(summary);
                             }
+                        }
+                        Err(SimError::Interrupted { .. }) => {
+                            interrupted.store(true, Ordering::SeqCst);
+                            return;
                         }
                         Err(e) => {
                             if let Ok(mut f) = failure.lock() {
@@ -306,6 +334,17 @@ pub fn run_experiment(
         path: plan.out.display().to_string(),
         reason: "a worker thread panicked".into(),
     })?;
+    if interrupted.into_inner() {
+        return Err(SimError::Interrupted {
+            what: format!(
+                "after {} of {} trials: the finished ones are in `{}`, and a re-run with the \
+                 same configuration skips them",
+                all.len(),
+                work.len(),
+                plan.out.display()
+            ),
+        });
+    }
     all.sort_by_key(|s| (s.contingency, s.seed));
     Ok(all)
 }
@@ -385,12 +424,18 @@ fn run_one(
     c: Contingency,
     seed: u64,
     path: &Path,
+    progress: &dyn Progress,
 ) -> Result<(TrialSummary, bool), SimError> {
-    let result = run_trial(&plan.config, c, seed).map_err(|e| SimError::Trial {
-        contingency: c.to_string(),
-        seed,
-        error: Box::new(e),
-    })?;
+    let result = run_trial_observed(&plan.config, c, seed, &mut AskProgress(progress)).map_err(
+        |e| match e {
+            SimError::Interrupted { .. } => e,
+            e => SimError::Trial {
+                contingency: c.to_string(),
+                seed,
+                error: Box::new(e),
+            },
+        },
+    )?;
     let trace = ErrorTrace {
         contingency: c,
         seed,

@@ -303,6 +303,11 @@ pub fn run_trial_observed(
             .map_err(SimError::from)?;
         updates += run.updates;
         plans_made += run.plans;
+        if recorder.interrupted() {
+            return Err(SimError::Interrupted {
+                what: format!("after filter update {} of the trial", updates + 1),
+            });
+        }
         filtering += filter.elapsed();
         if run.termination != slag_core::planner::Termination::Stopped {
             break run;

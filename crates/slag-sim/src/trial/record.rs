@@ -78,6 +78,8 @@ pub(crate) struct Recorder<'a> {
     /// The check that the target is still on the line, if on.
     motion: Option<TargetMotion>,
     stop: bool,
+    /// Whether the sink asked the trial to stop ([`TrialSink::interrupted`]).
+    interrupted: bool,
 }
 
 impl<'a> Recorder<'a> {
@@ -102,7 +104,13 @@ impl<'a> Recorder<'a> {
             latest_s: None,
             motion: None,
             stop: false,
+            interrupted: false,
         }
+    }
+
+    /// Whether the sink has asked the trial to stop.
+    pub fn interrupted(&self) -> bool {
+        self.interrupted
     }
 
     /// Where the target's face has gone, once the check has stopped the
@@ -274,7 +282,10 @@ impl Observer<HistogramBelief> for Recorder<'_> {
     }
 
     fn stop_requested(&mut self) -> bool {
-        self.stop
+        if !self.interrupted && self.sink.interrupted() {
+            self.interrupted = true;
+        }
+        self.stop || self.interrupted
     }
 }
 

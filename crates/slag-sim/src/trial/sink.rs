@@ -34,6 +34,13 @@ pub trait TrialSink {
     /// after the update that showed it and the end of the plan it
     /// stopped.
     fn on_relocalise(&mut self, _line: &FrontLine) {}
+
+    /// Asked after every filter update: `true` ends the trial there with
+    /// [`SimError::Interrupted`](crate::SimError::Interrupted) and no
+    /// result (the records already streamed stay streamed). Default: never.
+    fn interrupted(&mut self) -> bool {
+        false
+    }
 }
 
 /// A sink that ignores everything ([`super::run_trial`]'s).

@@ -1,0 +1,61 @@
+"""Ctrl-C (SIGINT) stops a trial or an experiment running in Rust and raises
+``KeyboardInterrupt``, keeping an experiment's finished trials."""
+
+import os
+import signal
+import threading
+import time
+
+import pytest
+
+import slag
+
+pytestmark = pytest.mark.skipif(
+    not hasattr(signal, "SIGINT") or os.name != "posix", reason="needs POSIX signals"
+)
+
+
+def _sigint():
+    os.kill(os.getpid(), signal.SIGINT)
+
+
+def test_ctrl_c_stops_a_trial():
+    # Hard seed 8 runs ~460 filter updates (seconds); the signal comes
+    # long before its end.
+    timer = threading.Timer(0.3, _sigint)
+    started = time.monotonic()
+    timer.start()
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            slag.run_trial(seed=8, contingency="hard")
+    finally:
+        timer.cancel()
+    elapsed = time.monotonic() - started
+    # The trial alone takes ~5-9 s in release; stopping is one update away.
+    full = slag.run_trial(seed=8, contingency="hard").summary["wall"]["total_s"]
+    assert elapsed < 0.3 + 0.5 * full, (elapsed, full)
+
+
+def test_ctrl_c_stops_an_experiment_and_keeps_its_finished_trials(tmp_path):
+    seen = []
+
+    def progress(summary, cached):
+        seen.append(summary["seed"])
+        if len(seen) == 1:
+            _sigint()  # as if Ctrl-C came right after the first trial
+
+    with pytest.raises(KeyboardInterrupt):
+        slag.run_experiment(
+            out=tmp_path, trials=4, contingencies=["easy"], jobs=1, progress=progress
+        )
+    assert seen == [0]
+    assert sorted(p.name for p in (tmp_path / "trials").iterdir()) == ["easy-0.json"]
+    # A re-run finds it finished.
+    cached = []
+    slag.run_experiment(
+        out=tmp_path,
+        trials=1,
+        contingencies=["easy"],
+        progress=lambda s, c: cached.append(c),
+    )
+    assert cached == [True]
