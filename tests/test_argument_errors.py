@@ -65,7 +65,6 @@ NEGATIVE_INTEGER_ARGUMENTS = [
     ("first_seed", lambda: slag.run_experiment(out="unused", first_seed=-1)),
     ("jobs", lambda: slag.run_experiment(out="unused", jobs=-1)),
     ("horizon", lambda: slag.solve_dirtran(RUST, np.zeros((2, 2)), horizon=-1)),
-    (r"bins\[1\]", lambda: slag.HistogramBelief([0, 0], [1, 1], [4, -2])),
 ]
 
 
@@ -96,8 +95,14 @@ def test_a_seed_too_large_for_64_bits_is_a_config_error():
 def test_a_seed_that_is_not_an_integer_is_a_type_error_naming_it():
     with pytest.raises(TypeError, match="^seed: need a non-negative integer, got float"):
         slag.run_trial(None, 1.5)
-    with pytest.raises(TypeError, match="^bins: need a sequence of non-negative integers"):
+    with pytest.raises(TypeError, match="^bins: need a sequence of positive integers"):
         slag.HistogramBelief([0], [1], "ab")
+
+
+@pytest.mark.parametrize("bad", [-2, 0])
+def test_a_bin_count_below_one_says_it_needs_a_positive_integer(bad):
+    with pytest.raises(slag.ConfigError, match=rf"^bins\[1\]: need a positive integer .*got {bad}\n"):
+        slag.HistogramBelief([0, 0], [1, 1], [4, bad])
 
 
 def test_numpy_integers_are_accepted_as_seeds_and_counts():

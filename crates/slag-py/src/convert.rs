@@ -165,22 +165,43 @@ non_negative_args! {
     horizon_arg: usize = "horizon";
 }
 
-/// The `bins` argument: a sequence of non-negative integers.
+/// The `bins` argument: a sequence of positive integers (cells per
+/// dimension).
 pub fn bins_arg(obj: &Bound<'_, PyAny>) -> PyResult<Vec<usize>> {
     if obj.is_instance_of::<PyString>() {
         return Err(PyTypeError::new_err(
-            "bins: need a sequence of non-negative integers, got str",
+            "bins: need a sequence of positive integers, got str",
         ));
     }
     let items = obj.try_iter().map_err(|_| {
         PyTypeError::new_err(format!(
-            "bins: need a sequence of non-negative integers, got {}",
+            "bins: need a sequence of positive integers, got {}",
             type_name(obj)
         ))
     })?;
     items
         .enumerate()
-        .map(|(i, item)| non_negative(&item?, &format!("bins[{i}]")))
+        .map(|(i, item)| {
+            let item = item?;
+            let what = format!("bins[{i}]");
+            let not_positive = || {
+                ConfigError::new_err(format!(
+                    "{what}: need a positive integer (cells along dimension {i}), got {}",
+                    item.repr()
+                        .map_or_else(|_| "?".to_string(), |r| r.to_string())
+                ))
+            };
+            match non_negative::<usize>(&item, &what) {
+                Ok(0) => Err(not_positive()),
+                Err(e)
+                    if e.is_instance_of::<ConfigError>(item.py())
+                        && item.lt(0).unwrap_or(false) =>
+                {
+                    Err(not_positive())
+                }
+                other => other,
+            }
+        })
         .collect()
 }
 
