@@ -1,6 +1,8 @@
 """Bad user models and inputs raise typed exceptions; a callback's own
 exception comes back as itself; nothing panics."""
 
+import warnings
+
 import numpy as np
 import pytest
 
@@ -186,3 +188,27 @@ def test_the_model_protocol_names_what_the_bindings_require():
     for name in PROTOCOL_MEMBERS:
         with pytest.raises(slag.ConfigError, match=name):
             slag.solve_dirtran(model(without=name), SAMPLES, horizon=5)
+
+
+class Float32Observation(StepEdge):
+    observation_jacobian = None  # type: ignore[assignment]
+
+    def observe(self, x):
+        return super().observe(x).astype(np.float32)
+
+
+def test_float32_model_outputs_warn_and_float64_ones_do_not():
+    with pytest.warns(RuntimeWarning, match=r"model\.observe\(x\) returned float32 values"):
+        slag.solve_dirtran(Float32Observation(), SAMPLES, horizon=3)
+    with pytest.warns(RuntimeWarning, match=r"objective f\(x\) returned float32"):
+        slag.minimize(lambda x: np.float32(x[0] ** 2), [1.0])
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        slag.solve_dirtran(StepEdge(), SAMPLES, horizon=3)
+        slag.minimize(lambda x: x[0] ** 2, [1.0])
+        slag.minimize(lambda x: np.array([x[0] ** 2]), [1.0])
+    # Under `-W error` the warning is the error.
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        with pytest.raises(RuntimeWarning, match="float32"):
+            slag.solve_dirtran(Float32Observation(), SAMPLES, horizon=3)

@@ -2,7 +2,7 @@
 //! from JSON and TOML values (for settings and results).
 
 use numpy::{
-    PyArray1, PyArrayDescrMethods, PyArrayDyn, PyArrayMethods, PyUntypedArray,
+    PyArray1, PyArrayDescr, PyArrayDescrMethods, PyArrayDyn, PyArrayMethods, PyUntypedArray,
     PyUntypedArrayMethods,
 };
 use pyo3::exceptions::{PyOverflowError, PyTypeError};
@@ -56,6 +56,33 @@ pub fn read_array(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<Array> {
         values: view.iter().copied().collect(),
         shape: view.shape().to_vec(),
     })
+}
+
+/// Warns (a `RuntimeWarning`) if `obj`, a value a user function returned
+/// (`what` names it), is a numpy array or scalar of a float type narrower
+/// than float64: its values carry that type's rounding (~6e-8 relative
+/// for float32), which the finite differences slag takes where a model
+/// gives no derivative divide by a step of ~6e-6, leaving them accurate to
+/// about 1 %. (Under `-W error` the warning is raised.)
+pub fn warn_if_narrow_float(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<()> {
+    let Ok(dtype) = obj.getattr("dtype") else {
+        return Ok(());
+    };
+    let Ok(dtype) = dtype.cast::<PyArrayDescr>() else {
+        return Ok(());
+    };
+    if dtype.kind() != b'f' || dtype.itemsize() >= 8 {
+        return Ok(());
+    }
+    let py = obj.py();
+    let message = format!(
+        "{what} returned {dtype} values; slag computes in float64, and finite-difference \
+         derivatives of {dtype} values keep about two digits: return float64 (or give the \
+         derivatives)"
+    );
+    let text = std::ffi::CString::new(message.replace('\0', " ")).unwrap_or_default();
+    let category = py.get_type::<pyo3::exceptions::PyRuntimeWarning>();
+    PyErr::warn(py, category.as_any(), &text, 1)
 }
 
 /// Reads a vector: a 1-D array (or a scalar, when `len` is 1), of length

@@ -22,7 +22,7 @@ use slag_core::model::{ActionBounds, Dynamics, Goal, Observation, StateLayout};
 use slag_core::planner::{Measurement, World};
 use slag_core::{Error, Result};
 
-use crate::convert::{read_array, read_matrix, read_vector};
+use crate::convert::{read_array, read_matrix, read_vector, warn_if_narrow_float};
 use crate::errors::{ConfigError, DimensionError};
 
 /// The Rust step-edge domain (`slag_core::domains::step_edge`): dynamics,
@@ -215,6 +215,7 @@ fn call<T>(
 }
 
 fn dvector(r: &Bound<'_, PyAny>, what: &str) -> PyResult<DVector<f64>> {
+    warn_if_narrow_float(r, what)?;
     Ok(DVector::from_vec(read_vector(r, what, None)?))
 }
 

@@ -29,6 +29,7 @@ fn call_y<T>(
 /// array of one element (as `scipy.optimize.minimize` accepts); anything
 /// else is a `TypeError` saying what the objective returned.
 fn objective_value(r: &Bound<'_, PyAny>) -> PyResult<f64> {
+    crate::convert::warn_if_narrow_float(r, "objective f(x)")?;
     if let Ok(v) = r.extract::<f64>() {
         return Ok(v);
     }
