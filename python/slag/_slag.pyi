@@ -293,7 +293,16 @@ def solve_dirtran(
     transcription: Literal["shooting", "direct"] = "shooting",
     sqp: dict[str, Any] | None = None,
     region_scale: ArrayLike | None = None,
-) -> dict[str, Any]: ...
+) -> dict[str, Any]:
+    """Solves one DirTran (Problem 1 of the paper) from ``samples`` (whole states
+    ``(k, n)``, row 0 the hypothesis; every row with the same known part).
+
+    Returns ``actions`` ``(T-1, m)``, ``states`` ``(k, T, n)``,
+    ``log_weights`` ``(k, T)``, ``confusion`` ``(T,)``, ``cost``,
+    ``goal_error`` (``‖g(x)‖∞`` of the hypothesis's rolled-out final state
+    when ``goal``, else 0: an information plan has no goal to miss),
+    ``status``, ``converged`` and ``iterations``.
+    """
 def create_plan(
     model: Model,
     belief: Belief,

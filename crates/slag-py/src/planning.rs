@@ -173,8 +173,10 @@ fn transcription_arg(name: &str) -> PyResultOf<Transcription> {
 ///
 /// Returns:
 ///     dict: `actions` `(T-1, m)`, `states` `(k, T, n)`, `log_weights`
-///     `(k, T)`, `confusion` `(T,)`, `cost`, `goal_error`, `status`,
-///     `converged`, `iterations`.
+///     `(k, T)`, `confusion` `(T,)`, `cost`, `goal_error` (`‖g(x)‖∞` of the
+///     hypothesis's rolled-out final state when `goal`, else 0: an
+///     information plan has no goal to miss), `status`, `converged`,
+///     `iterations`.
 #[pyfunction]
 #[pyo3(signature = (model, samples, *, horizon = 20, action_cost = 0.5, goal = true, initial_actions = None, transcription = "shooting", sqp = None, region_scale = None))]
 #[allow(clippy::too_many_arguments)]
