@@ -19,16 +19,14 @@
 
 use std::sync::Arc;
 
-use nalgebra::{DMatrix, DVector, dvector};
-use rand::SeedableRng;
-use rand_chacha::ChaCha8Rng;
-use rand_distr::{Distribution, Normal};
-use slag_core::Result;
-use slag_core::belief::{Belief, GaussianTracking, Grid, HistogramBelief, HistogramFilter};
-use slag_core::model::{ActionBounds, Dynamics, Goal, Observation, StateLayout};
-use slag_core::planner::{
-    Controller, ControllerSettings, Measurement, Observer, Plan, RunSummary, UpdateEvent, World,
-};
+// Only slag-core is needed: the prelude brings the traits, beliefs,
+// controller and nalgebra's types (and `nalgebra` itself, for `dvector!`),
+// and the crate re-exports the random-number crates its API uses.
+use slag_core::planner::{Plan, UpdateEvent};
+use slag_core::prelude::*;
+use slag_core::rand::SeedableRng;
+use slag_core::rand_chacha::ChaCha8Rng;
+use slag_core::rand_distr::{Distribution, Normal};
 
 /// The range sensor's noise (m).
 const NOISE: f64 = 0.02;

@@ -46,7 +46,10 @@
 //! lets a plan run to its end even once the goal is reached;
 //! `GoalTest::EveryUpdate` stops there, what a real robot usually wants).
 //!
-//! [`nalgebra`] and [`rand`] are re-exported at the versions the API uses.
+//! `use slag_core::prelude::*;` brings what such a problem needs (see
+//! [`prelude`]). [`nalgebra`], [`rand`], [`rand_chacha`] (the `ChaCha8Rng`
+//! whose seed makes a run repeatable) and [`rand_distr`] are re-exported
+//! at the versions the API uses.
 //!
 //! No physics, files or Python here: those live in `slag-sim`, `slag-cli`
 //! and `slag-py`.
@@ -58,6 +61,7 @@ pub mod error;
 pub mod model;
 pub mod nlp;
 pub mod planner;
+pub mod prelude;
 
 pub use error::{Error, Result};
-pub use {nalgebra, rand};
+pub use {nalgebra, rand, rand_chacha, rand_distr};

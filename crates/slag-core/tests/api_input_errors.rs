@@ -431,3 +431,26 @@ fn samples_whose_known_parts_differ_are_refused_naming_the_sample() {
     assert_invalid(&err, "samples[2]");
     ShootingTranscription::new(&StepEdge, &StepEdge, Some(&StepEdge), same, 5, 0.5).unwrap();
 }
+
+// -- 9. A region scale of the wrong length ----------------------------------
+
+#[test]
+fn a_region_scale_of_the_wrong_length_is_refused_when_the_planner_is_built() {
+    let own = HistogramFilter::new(
+        ONE_DIMENSION,
+        std::sync::Arc::new(Grid::new(vec![0.0], vec![1.0], vec![4]).unwrap()),
+    )
+    .unwrap();
+    let mut settings = trial_settings();
+    settings.planner.region_scale = Some(vec![0.0, 0.01, 0.01]);
+    let err = Controller::new(&StepEdge, &StepEdge, &StepEdge, &own, settings.clone())
+        .err()
+        .unwrap();
+    assert_dimension(&err, "planner.region_scale", 2, 3);
+    let err =
+        slag_core::planner::Planner::new(&StepEdge, &StepEdge, &StepEdge, &own, settings.planner)
+            .err()
+            .unwrap();
+    assert_dimension(&err, "region_scale (one per state component)", 2, 3);
+    assert!(!err.to_string().contains("planner."), "{err}");
+}

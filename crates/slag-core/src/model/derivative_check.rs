@@ -29,7 +29,10 @@
 use nalgebra::{DMatrix, DVector};
 
 use crate::error::{Error, Result, check_finite};
-use crate::model::{Dynamics, Goal, Observation, checked_jacobians, checked_observation_jacobian};
+use crate::model::{
+    Dynamics, Goal, Observation, checked_jacobians, checked_observation_jacobian, checked_observe,
+    checked_step,
+};
 
 /// The tolerance [`DerivativeCheck::passes`] is usually given.
 pub const DEFAULT_TOLERANCE: f64 = 1e-6;
@@ -187,6 +190,9 @@ pub fn check_dynamics<D: Dynamics + ?Sized>(
 ) -> Result<[DerivativeCheck; 2]> {
     check_state("derivative check: state x", dynamics.layout().dim(), x)?;
     check_state("derivative check: action u", dynamics.action_dim(), u)?;
+    // The function first: a wrong output length is its fault, not the
+    // Jacobian's.
+    checked_step(dynamics, x, u)?;
     let (a, b) = checked_jacobians(dynamics, x, u)?;
     let da = jacobian_of("dynamics f(x, u)", x, |xp| dynamics.step(xp, u))?;
     let db = jacobian_of("dynamics f(x, u)", u, |up| dynamics.step(x, up))?;
@@ -207,6 +213,7 @@ pub fn check_observation<O: Observation + ?Sized>(
 ) -> Result<[DerivativeCheck; 2]> {
     check_state("derivative check: state x", n, x)?;
     let p = observation.observation_dim();
+    checked_observe(observation, x)?;
     let h = checked_observation_jacobian(observation, x)?;
     let dh = jacobian_of("observation h(x)", x, |xp| observation.observe(xp))?;
     let second = observation.jacobian_derivatives(x)?;
@@ -245,6 +252,11 @@ pub fn check_goal<G: Goal + ?Sized>(
     n: usize,
 ) -> Result<DerivativeCheck> {
     check_state("derivative check: state x", n, x)?;
+    let g = goal.residual(x)?;
+    if g.len() != goal.dim() {
+        return Err(Error::dimension("goal residual g(x)", goal.dim(), g.len()));
+    }
+    check_finite("goal residual g(x)", g.as_slice())?;
     let jac = goal.jacobian(x)?;
     if jac.shape() != (goal.dim(), n) {
         return Err(Error::dimension(
@@ -397,5 +409,57 @@ mod tests {
         assert!(err.to_string().contains("action u"), "{err}");
         let err = check_goal(&model, &dvector![0.0, 0.0, 0.0], 2).unwrap_err();
         assert!(err.to_string().contains("state x"), "{err}");
+    }
+
+    #[test]
+    fn a_function_of_the_wrong_length_is_blamed_not_its_jacobian() {
+        /// A model whose `f`, `h` and `g` are each one component short.
+        struct Short;
+        impl Dynamics for Short {
+            fn layout(&self) -> StateLayout {
+                StateLayout::new(1, 1)
+            }
+            fn action_dim(&self) -> usize {
+                1
+            }
+            fn step(&self, x: &DVector<f64>, _u: &DVector<f64>) -> Result<DVector<f64>> {
+                Ok(dvector![x[0]])
+            }
+        }
+        impl Observation for Short {
+            fn observation_dim(&self) -> usize {
+                2
+            }
+            fn observe(&self, x: &DVector<f64>) -> Result<DVector<f64>> {
+                Ok(dvector![x[0]])
+            }
+            fn noise_covariance(&self) -> DMatrix<f64> {
+                DMatrix::identity(2, 2)
+            }
+        }
+        impl Goal for Short {
+            fn dim(&self) -> usize {
+                2
+            }
+            fn residual(&self, x: &DVector<f64>) -> Result<DVector<f64>> {
+                Ok(dvector![x[0]])
+            }
+        }
+        let (x, u) = (dvector![0.1, 0.2], dvector![0.0]);
+        let named = |err: Error, what: &str| {
+            assert!(
+                matches!(&err, Error::DimensionMismatch { what: w, expected: 2, got: 1 } if w == what),
+                "{err}"
+            );
+        };
+        named(
+            check_dynamics(&Short, &x, &u).unwrap_err(),
+            "dynamics output f(x, u)",
+        );
+        named(
+            check_observation(&Short, &x, 2).unwrap_err(),
+            "observation output h(x)",
+        );
+        named(check_goal(&Short, &x, 2).unwrap_err(), "goal residual g(x)");
     }
 }

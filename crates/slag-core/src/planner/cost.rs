@@ -28,6 +28,9 @@ use crate::model::{
     validate_covariance,
 };
 
+/// What a `region_scale` of the wrong length is named in errors.
+pub(crate) const REGION_SCALE_LENGTH: &str = "region_scale (one per state component)";
+
 /// Checks region lengths `S` (see [`ObservationDistance::with_region_scale`]):
 /// each `≥ 0` with a finite square, else an error naming `region_scale[j]`.
 pub(crate) fn check_region_scale(scale: &[f64]) -> Result<()> {
@@ -143,11 +146,7 @@ impl ObservationDistance {
         match &self.region_scale2 {
             None => Ok(&p.jacobian * p.jacobian.transpose()),
             Some(s2) => {
-                check_len(
-                    "region_scale (one per state component)",
-                    p.jacobian.ncols(),
-                    s2.len(),
-                )?;
+                check_len(REGION_SCALE_LENGTH, p.jacobian.ncols(), s2.len())?;
                 let mut hs = p.jacobian.clone();
                 for (j, mut col) in hs.column_iter_mut().enumerate() {
                     col *= s2[j];

@@ -146,6 +146,14 @@ where
         settings: PlannerSettings,
     ) -> Result<Self> {
         settings.validate()?;
+        if let Some(scale) = &settings.region_scale {
+            // (Found here rather than at the first plan.)
+            check_len(
+                crate::planner::cost::REGION_SCALE_LENGTH,
+                dynamics.layout().dim(),
+                scale.len(),
+            )?;
+        }
         if let Some(tracking) = filter.layout() {
             let layout = dynamics.layout();
             check_len("filter's known dimension", layout.known, tracking.known)?;

@@ -113,7 +113,7 @@ where
     pub fn with_region_scale(mut self, scale: Option<&[f64]>) -> Result<Self> {
         if let Some(scale) = scale {
             check_len(
-                "region_scale (one per state component)",
+                crate::planner::cost::REGION_SCALE_LENGTH,
                 self.n,
                 scale.len(),
             )?;
