@@ -783,3 +783,53 @@ fn create_plan_rejects_a_bad_goal_radius_or_probability() {
         }
     }
 }
+
+/// Each plan's goal-directed solve status, as an observer sees them.
+#[derive(Default)]
+struct GoalStatuses(Vec<SqpStatus>);
+impl Observer<HistogramBelief> for GoalStatuses {
+    fn on_plan(&mut self, _index: usize, plan: &Plan<HistogramBelief>) {
+        self.0.push(plan.solves[0].sqp.status.clone());
+    }
+}
+
+/// The summary counts the plans whose goal-directed solve failed and
+/// gives the last one's status, as the plans themselves show: with a
+/// horizon too short to reach the goal from the start, the first plans'
+/// goal-directed solves fail.
+#[test]
+fn the_summary_says_how_many_goal_directed_solves_failed() {
+    let filter = step_edge::histogram_filter().unwrap();
+    for (horizon, some_fail) in [(3, true), (20, false)] {
+        let mut settings = trial_settings();
+        settings.planner.horizon = horizon;
+        settings.max_plans = 4;
+        let controller =
+            Controller::new(&StepEdge, &StepEdge, &StepEdge, &filter, settings).unwrap();
+        let rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(7);
+        let mut world = step_edge::StepEdgeWorld::new(step_edge::START, 0.1, rng).unwrap();
+        let mut seen = GoalStatuses::default();
+        let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(8);
+        let summary = controller
+            .run(
+                step_edge::histogram_prior().unwrap(),
+                &mut world,
+                &mut seen,
+                &mut rng,
+            )
+            .unwrap();
+        let failed = seen
+            .0
+            .iter()
+            .filter(|s| **s != SqpStatus::Converged)
+            .count();
+        assert_eq!(summary.goal_solves_failed, failed, "horizon {horizon}");
+        assert_eq!(summary.last_goal_status.as_ref(), seen.0.last());
+        assert_eq!(seen.0.len(), summary.plans);
+        if some_fail {
+            // Two steps of at most 0.05 from -0.3: an edge 0.4 away.
+            assert_ne!(seen.0[0], SqpStatus::Converged);
+            assert!(failed >= 1);
+        }
+    }
+}

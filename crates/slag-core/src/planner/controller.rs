@@ -7,6 +7,7 @@ use serde::{Deserialize, Serialize};
 use crate::belief::{BayesFilter, Belief, Transition};
 use crate::error::{Error, Result, check_finite, check_len};
 use crate::model::{Dynamics, Goal, Observation};
+use crate::nlp::SqpStatus;
 use crate::planner::create::{Planner, goal_probability};
 use crate::planner::settings::GoalTest;
 use crate::planner::world::{Observer, PlanEnd, UpdateEvent, World};
@@ -60,6 +61,15 @@ pub struct RunSummary<B> {
     pub goal_probability: f64,
     /// The final belief.
     pub belief: B,
+    /// Plans whose goal-directed solve (their first) did not converge, so
+    /// that a fallback was executed: most of them, in a run that ended at
+    /// the plan limit, says the goal was out of one plan's reach
+    /// ([`PlannerSettings::fallback_goal_distance`](crate::planner::PlannerSettings::fallback_goal_distance))
+    /// or a model is not smooth (or not finite) along the way.
+    pub goal_solves_failed: usize,
+    /// The SQP status of the last plan's goal-directed solve (`None`
+    /// without a plan).
+    pub last_goal_status: Option<SqpStatus>,
 }
 
 /// Algorithm 1 over a [`Planner`]'s models.
@@ -164,6 +174,7 @@ where
         let mut theta = self.theta(&belief, known.as_slice())?;
         let mut updates = 0;
         let mut plan_ends = Vec::new();
+        let (mut goal_solves_failed, mut last_goal_status) = (0, None);
         let mut warm: Option<Vec<DVector<f64>>> = None;
         // Actions executed since the last full plan began.
         let mut since_full: Option<usize> = None;
@@ -195,6 +206,10 @@ where
                 with_kl,
                 steps + 1,
             )?;
+            if let Some(goal_solve) = plan.solves.first() {
+                goal_solves_failed += usize::from(!goal_solve.converged());
+                last_goal_status = Some(goal_solve.sqp.status.clone());
+            }
             observer.on_plan(index, &plan);
             let actions = plan.actions().to_vec();
             let confusion = &plan.chosen_solve().evaluation.confusion;
@@ -299,6 +314,8 @@ where
             plan_ends,
             goal_probability: theta,
             belief,
+            goal_solves_failed,
+            last_goal_status,
         })
     }
 
