@@ -1,6 +1,8 @@
 """The SQP solver on its own, from Python: Hock–Schittkowski problems to
 their published optima, and the ways a user's program can be wrong."""
 
+import math
+
 import numpy as np
 import pytest
 
@@ -148,3 +150,14 @@ def test_the_multipliers_follow_the_documented_sign_convention():
     np.testing.assert_allclose(r.equality_multipliers, [lam], atol=1e-6)
     np.testing.assert_allclose(r.inequality_multipliers, [1.0 + lam], atol=1e-6)
     assert r.inequality_multipliers[0] > 0
+
+
+def test_trial_points_where_the_objective_is_nan_are_counted():
+    # (x - 2)², undefined beyond 1.5: every step past it is rejected.
+    def f(x):
+        return math.nan if x[0] > 1.5 else (x[0] - 2.0) ** 2
+
+    r = slag.minimize(f, [0.0], gradient=lambda x: [2.0 * (x[0] - 2.0)])
+    assert r.unevaluated_trials > 0
+    assert r.x[0] <= 1.5
+    assert slag.minimize(lambda x: (x[0] - 1.0) ** 2, [0.0]).unevaluated_trials == 0

@@ -147,6 +147,10 @@ class SqpResult:
     converged: bool
     iterations: int
     qp_solves: int
+    unevaluated_trials: int
+    """Trial points where a callback returned NaN or infinity (each a
+    rejected step): many in a ``"stalled"`` solve say the problem is not
+    finite near the solver's path."""
     equality_multipliers: FloatArray
     """``λ`` of ``equalities(x) = 0``, from the last QP, with the convention
     ``∇f + Jᵀλ + Gᵀν = 0`` at a solution away from the bounds."""

@@ -761,3 +761,44 @@ fn large_sparse_problem_with_problem_hessian() {
     );
     assert!(elapsed.as_secs_f64() < 60.0, "took {elapsed:?}");
 }
+
+/// `(y − 2)²`, undefined (NaN) beyond `y = 1.5`: the unconstrained optimum
+/// lies where the objective is not finite.
+struct NanBeyond;
+impl NonlinearProgram for NanBeyond {
+    fn num_variables(&self) -> usize {
+        1
+    }
+    fn objective(&self, y: &[f64]) -> R<f64> {
+        Ok(if y[0] > 1.5 {
+            f64::NAN
+        } else {
+            (y[0] - 2.0).powi(2)
+        })
+    }
+    fn gradient(&self, y: &[f64], g: &mut [f64]) -> R<()> {
+        g[0] = 2.0 * (y[0] - 2.0);
+        Ok(())
+    }
+}
+
+#[test]
+fn trial_points_that_cannot_be_evaluated_are_counted() {
+    let sqp = Sqp::new(SqpSettings::default()).expect("valid");
+    let s = sqp.solve(&NanBeyond, &[0.0]).unwrap();
+    // Every step into y > 1.5 was rejected and counted, and the solve
+    // ends no further than the last point where f is finite.
+    assert!(s.unevaluated_trials() > 0, "{s:?}");
+    assert!(s.y[0] <= 1.5, "{:?}", s.y);
+    let rejected = s
+        .history
+        .iter()
+        .filter(|h| h.ratio == f64::NEG_INFINITY)
+        .count();
+    assert_eq!(s.unevaluated_trials(), rejected);
+    // A problem finite everywhere has none.
+    assert_eq!(
+        sqp.solve(&Hs6, &[-1.2, 1.0]).unwrap().unevaluated_trials(),
+        0
+    );
+}

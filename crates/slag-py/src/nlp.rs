@@ -237,6 +237,10 @@ pub struct SqpResult {
     iterations: usize,
     /// QP solves.
     qp_solves: usize,
+    /// Trial points where a callback returned NaN or infinity (each a
+    /// rejected step): many in a `"stalled"` solve say the problem is not
+    /// finite near the solver's path.
+    unevaluated_trials: usize,
     /// Multipliers of the equalities, `(m_eq,)`.
     equality_multipliers: Py<PyAny>,
     /// Multipliers of the inequalities, `(m_in,)`.
@@ -266,6 +270,7 @@ pub(crate) fn status_name(status: &SqpStatus) -> (&'static str, String) {
 
 fn result(py: Python<'_>, s: SqpSolution) -> SqpResult {
     let (status, message) = status_name(&s.status);
+    let unevaluated_trials = s.unevaluated_trials();
     SqpResult {
         x: vector(py, s.y).into_any().unbind(),
         objective: s.objective,
@@ -275,6 +280,7 @@ fn result(py: Python<'_>, s: SqpSolution) -> SqpResult {
         message,
         iterations: s.iterations,
         qp_solves: s.qp_solves,
+        unevaluated_trials,
         equality_multipliers: vector(py, s.equality_multipliers).into_any().unbind(),
         inequality_multipliers: vector(py, s.inequality_multipliers).into_any().unbind(),
     }

@@ -89,3 +89,17 @@ pub struct SqpSolution {
     /// One record per iteration.
     pub history: Vec<IterationStats>,
 }
+
+impl SqpSolution {
+    /// How many trial points could not be evaluated (the objective or a
+    /// constraint NaN or infinite there, or the model returning
+    /// [`Error::NonFinite`](crate::Error::NonFinite)): each was a rejected
+    /// step. Many of them in a [`SqpStatus::Stalled`] solve say the
+    /// problem is not finite near the path the solver took.
+    pub fn unevaluated_trials(&self) -> usize {
+        self.history
+            .iter()
+            .filter(|s| s.ratio == f64::NEG_INFINITY)
+            .count()
+    }
+}
