@@ -130,3 +130,32 @@ pub fn check_finite(what: &str, values: &[f64]) -> Result<()> {
         Err(Error::non_finite(what))
     }
 }
+
+/// [`check_finite`] of a model's output, naming also where it was
+/// evaluated (`at()`, e.g. `x = [0.1, 0.2]`, formatted only on failure).
+pub(crate) fn check_finite_at(
+    what: &str,
+    values: &[f64],
+    at: impl FnOnce() -> String,
+) -> Result<()> {
+    if values.iter().all(|v| v.is_finite()) {
+        Ok(())
+    } else {
+        Err(Error::non_finite(format!(
+            "{what} = {} at {}",
+            show_vector(values),
+            at()
+        )))
+    }
+}
+
+/// A vector for a message: its entries, the first eight of a longer one.
+pub(crate) fn show_vector(v: &[f64]) -> String {
+    const SHOWN: usize = 8;
+    let head: Vec<String> = v.iter().take(SHOWN).map(|x| format!("{x:?}")).collect();
+    if v.len() > SHOWN {
+        format!("[{}, … ({} entries)]", head.join(", "), v.len())
+    } else {
+        format!("[{}]", head.join(", "))
+    }
+}

@@ -266,7 +266,13 @@ fn nan_from_a_user_model_is_a_typed_error_not_a_plan() {
         .create_plan(&prior, samples, Some(&start), 0.01, 0.5, false)
         .unwrap_err();
     assert!(matches!(err, Error::NonFinite { .. }), "{err}");
-    assert!(err.to_string().contains("dynamics"), "{err}");
+    // The message gives the output and where it was evaluated.
+    let text = err.to_string();
+    assert!(text.contains("dynamics output f(x, u) = [NaN, "), "{err}");
+    assert!(
+        text.contains(" at x = [-0.") && text.ends_with("u = [0.05]"),
+        "{err}"
+    );
 }
 
 type StepEdgePlanner<'a> =

@@ -256,7 +256,9 @@ pub fn check_goal<G: Goal + ?Sized>(
     if g.len() != goal.dim() {
         return Err(Error::dimension("goal residual g(x)", goal.dim(), g.len()));
     }
-    check_finite("goal residual g(x)", g.as_slice())?;
+    crate::error::check_finite_at("goal residual g(x)", g.as_slice(), || {
+        format!("x = {}", crate::error::show_vector(x.as_slice()))
+    })?;
     let jac = goal.jacobian(x)?;
     if jac.shape() != (goal.dim(), n) {
         return Err(Error::dimension(

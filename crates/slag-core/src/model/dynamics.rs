@@ -145,7 +145,14 @@ pub(crate) fn checked_step<D: Dynamics + ?Sized>(
     let n = dynamics.layout().dim();
     let next = dynamics.step(x, u)?;
     check_len("dynamics output f(x, u)", n, next.len())?;
-    crate::error::check_finite("dynamics output f(x, u)", next.as_slice())?;
+    crate::error::check_finite_at("dynamics output f(x, u)", next.as_slice(), || {
+        use crate::error::show_vector;
+        format!(
+            "x = {}, u = {}",
+            show_vector(x.as_slice()),
+            show_vector(u.as_slice())
+        )
+    })?;
     Ok(next)
 }
 

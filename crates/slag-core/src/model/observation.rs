@@ -84,7 +84,9 @@ pub(crate) fn checked_observe<O: Observation + ?Sized>(
 ) -> Result<DVector<f64>> {
     let z = obs.observe(x)?;
     check_len("observation output h(x)", obs.observation_dim(), z.len())?;
-    check_finite("observation output h(x)", z.as_slice())?;
+    crate::error::check_finite_at("observation output h(x)", z.as_slice(), || {
+        format!("x = {}", crate::error::show_vector(x.as_slice()))
+    })?;
     Ok(z)
 }
 

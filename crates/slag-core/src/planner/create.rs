@@ -113,7 +113,10 @@ pub fn goal_probability<B: Belief, G: Goal + ?Sized>(
         match goal.residual_norm_squared(&x) {
             Ok(n2) if n2.is_finite() => n2 <= r2,
             Ok(_) => {
-                failure = Some(Error::non_finite("goal residual g(x)"));
+                failure = Some(Error::non_finite(format!(
+                    "goal residual g(x) at x = {}",
+                    crate::error::show_vector(x.as_slice())
+                )));
                 false
             }
             Err(e) => {

@@ -393,9 +393,12 @@ where
             }
         }
         if let Some(goal) = self.goal {
-            let g = goal.residual(&self.state(y, 0, self.knots - 1))?;
+            let end = self.state(y, 0, self.knots - 1);
+            let g = goal.residual(&end)?;
             check_len("goal residual g(x)", self.goal_dim, g.len())?;
-            crate::error::check_finite("goal residual g(x)", g.as_slice())?;
+            crate::error::check_finite_at("goal residual g(x)", g.as_slice(), || {
+                format!("x = {}", crate::error::show_vector(end.as_slice()))
+            })?;
             let base = self.steps() * rps;
             out[base..base + self.goal_dim].copy_from_slice(g.as_slice());
         }

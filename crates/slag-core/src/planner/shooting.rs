@@ -272,7 +272,12 @@ where
         self.with_rollout(y, false, |r| {
             let g = goal.residual(&r.hypothesis_end)?;
             check_len("goal residual g(x)", self.goal_dim, g.len())?;
-            check_finite("goal residual g(x)", g.as_slice())?;
+            crate::error::check_finite_at("goal residual g(x)", g.as_slice(), || {
+                format!(
+                    "x = {}",
+                    crate::error::show_vector(r.hypothesis_end.as_slice())
+                )
+            })?;
             out.copy_from_slice(g.as_slice());
             Ok(())
         })
