@@ -20,8 +20,8 @@ def _sigint():
 
 
 def test_ctrl_c_stops_a_trial():
-    # Hard seed 8 runs ~460 filter updates (seconds); the signal comes
-    # long before its end.
+    # Hard seed 8 runs ~460 filter updates; the signal comes long before
+    # its end, and the trial stops within the plan and the update under way.
     timer = threading.Timer(0.3, _sigint)
     started = time.monotonic()
     timer.start()
@@ -31,9 +31,14 @@ def test_ctrl_c_stops_a_trial():
     finally:
         timer.cancel()
     elapsed = time.monotonic() - started
-    # The trial alone takes ~5-9 s in release; stopping is one update away.
-    full = slag.run_trial(seed=8, contingency="hard").summary["wall"]["total_s"]
-    assert elapsed < 0.3 + 0.5 * full, (elapsed, full)
+    # The time scale of this machine and build: the trial's first 40
+    # updates (a tenth of it, plans included) run on their own.
+    prefix = slag.run_trial(
+        {"planner": {"controller": {"max_updates": 40}}}, seed=8, contingency="hard"
+    )
+    assert prefix.summary["filter_updates"] <= 41
+    scale = prefix.summary["wall"]["total_s"]
+    assert elapsed < 0.3 + 3.0 * scale, (elapsed, scale)
 
 
 def test_ctrl_c_stops_an_experiment_and_keeps_its_finished_trials(tmp_path):
