@@ -223,3 +223,52 @@ def test_on_update_sees_a_copy_of_each_belief(prior, kind):
     np.testing.assert_array_equal(seen[-1]["belief"].mean(), final.mean())
     # Copies: the first update's belief is not the last's.
     assert not np.array_equal(seen[0]["belief"].mean(), final.mean())
+
+
+class FixedReadingWorld(StepEdgeWorld):
+    """Every reading `z` (5.0: far above anything the sensor can read)."""
+
+    def __init__(self, edge, z=5.0):
+        super().__init__(edge)
+        self.z = z
+
+    def execute(self, u):
+        known, _ = super().execute(u)
+        return known, np.array([self.z])
+
+
+@pytest.mark.parametrize("model", [RUST, StepEdge()])
+def test_outliers_make_the_filter_likelihood_the_mixture(prior, model):
+    weight, density = 0.05, 2.0
+
+    def first_update(z, outliers):
+        return slag.run_controller(
+            model,
+            prior,
+            FixedReadingWorld(0.093, z),
+            seed=7,
+            outliers=outliers,
+            on_update=lambda update: True,  # stop after the first update
+        )
+
+    # A reading the states left of the edge explain (they read 0.6): the
+    # posterior by hand is the prior times (1 - w) N(z; h, σ²) + w d.
+    run = first_update(0.58, (weight, density))
+    assert run["updates"] == 1
+    q = run["known"][0, 0]
+    e = prior.centres[:, 0]
+    h = BASELINE - STEP_HEIGHT / (1.0 + np.exp(-(q - e) / STEP_WIDTH))
+    gaussian = np.exp(-0.5 * ((0.58 - h) / NOISE_STD) ** 2) / (NOISE_STD * np.sqrt(2 * np.pi))
+    assert gaussian.max() > 1.0  # (both terms matter somewhere)
+    expected = prior.probabilities * ((1 - weight) * gaussian + weight * density)
+    expected /= expected.sum()
+    np.testing.assert_allclose(run["belief"].probabilities, expected, rtol=1e-9, atol=1e-300)
+    # A reading no state explains moves the plain belief and leaves the
+    # robust one at the prior.
+    moved = np.abs(first_update(5.0, None)["belief"].probabilities - prior.probabilities).sum()
+    kept = np.abs(
+        first_update(5.0, (weight, density))["belief"].probabilities - prior.probabilities
+    ).sum()
+    assert kept < 1e-6 < moved, (kept, moved)
+    with pytest.raises(slag.ConfigError, match="outlier weight"):
+        slag.run_controller(model, prior, FixedReadingWorld(0.093), outliers=(1.5, 1.0))

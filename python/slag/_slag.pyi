@@ -318,6 +318,7 @@ def create_plan(
     goal_probability: float = 0.5,
     static_world: bool = True,
     filter: dict[str, Any] | None = None,
+    outliers: tuple[float, float] | None = None,
 ) -> dict[str, Any]:
     """``CreatePlan`` (Algorithm 2): draws the hypothesis (the belief's mode)
     and ``k - 1`` samples with a ``ChaCha8(seed)`` stream, solves the
@@ -331,6 +332,9 @@ def create_plan(
     (``0 < ω ≤ 1``) are ``r`` and ``ω`` of ``Θ``; ``seed`` is a non-negative
     integer. Returns the chosen solve (as ``solve_dirtran``) plus
     ``samples``, ``hypothesis``, ``solves``, ``nominal_goal_probability``.
+    ``outliers = (weight, density)`` makes the filter's likelihood
+    ``(1 - weight) N(z; h(x), Q) + weight * density``: one wild reading then
+    cannot move the belief far.
 
     Raises ``ConfigError`` for a bad setting, ``goal_radius``,
     ``goal_probability`` or ``seed``; ``DimensionError`` if ``known`` or the
@@ -346,6 +350,7 @@ def run_controller(
     static_world: bool = True,
     filter: dict[str, Any] | None = None,
     on_update: Callable[[dict[str, Any]], bool | None] | None = None,
+    outliers: tuple[float, float] | None = None,
 ) -> dict[str, Any]:
     """Runs the re-planning controller (Algorithm 1) until ``Θ ≥ ω`` or a
     limit: plan, execute in ``world``, filter each measurement, re-plan when
@@ -362,6 +367,7 @@ def run_controller(
     ``mode``, ``plan``, ``step``, and ``belief``, a copy of the belief
     after the update); a truthy return stops the run (termination
     ``"stopped"``), an exception stops it and is raised from here.
+    ``outliers`` as for ``create_plan``.
 
     Returns ``termination``, ``updates``, ``goal_probability``, ``belief``
     (the final one), ``plans`` and per-update arrays ``known``, ``z``,

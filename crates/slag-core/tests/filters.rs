@@ -24,6 +24,8 @@ mod errors;
 mod grid_4d;
 #[path = "filters/negligible.rs"]
 mod negligible;
+#[path = "filters/outliers.rs"]
+mod outliers;
 #[path = "filters/particle.rs"]
 mod particle;
 #[path = "filters/process.rs"]

@@ -232,12 +232,18 @@ pub fn solve_dirtran<'py>(
 /// built from the planning model.
 type Tracking = GaussianTracking<AnyModel, AnyModel>;
 
-fn tracking(model: &AnyModel, static_world: bool) -> PyResultOf<Tracking> {
-    Ok(GaussianTracking::new(
-        model.clone(),
-        model.clone(),
-        static_world,
-    )?)
+/// The filter's model from the planning one; `outliers = (weight, density)`
+/// makes its likelihood robust (`GaussianTracking::with_outliers`).
+fn tracking(
+    model: &AnyModel,
+    static_world: bool,
+    outliers: Option<(f64, f64)>,
+) -> PyResultOf<Tracking> {
+    let t = GaussianTracking::new(model.clone(), model.clone(), static_world)?;
+    Ok(match outliers {
+        Some((weight, density)) => t.with_outliers(weight, density)?,
+        None => t,
+    })
 }
 
 fn known_arg(obj: &Bound<'_, PyAny>, model: &AnyModel) -> PyResultOf<Vec<f64>> {
@@ -297,6 +303,9 @@ where
 ///     goal_radius, goal_probability: `r` (finite, `> 0`) and `ω`
 ///         (`0 < ω ≤ 1`) of `Θ`.
 ///     static_world: the uncertain part never moves (skip process updates).
+///     outliers: `(weight, density)`: the filter's likelihood becomes
+///         `(1 - weight) N(z; h(x), Q) + weight * density`, so that one wild
+///         reading cannot move the belief far (`None`: the Gaussian alone).
 ///     filter: a dict of particle-filter settings (particle beliefs), or
 ///         `{"skip_below": r}` (histogram beliefs: a measurement update
 ///         skips the cells below `r` of the most probable one's
@@ -312,7 +321,7 @@ where
 ///     SolverError: no plan could be made. Any exception a model raises,
 ///     as itself.
 #[pyfunction]
-#[pyo3(signature = (model, belief, known, *, settings = None, seed = 0, goal_radius = 0.01, goal_probability = 0.5, static_world = true, filter = None))]
+#[pyo3(signature = (model, belief, known, *, settings = None, seed = 0, goal_radius = 0.01, goal_probability = 0.5, static_world = true, filter = None, outliers = None))]
 #[allow(clippy::too_many_arguments)]
 pub fn create_plan<'py>(
     py: Python<'py>,
@@ -325,6 +334,7 @@ pub fn create_plan<'py>(
     goal_probability: f64,
     static_world: bool,
     filter: Option<&Bound<'py, PyAny>>,
+    outliers: Option<(f64, f64)>,
 ) -> PyResultOf<Bound<'py, PyDict>> {
     let model = AnyModel::from_object(model)?;
     let known = known_arg(known, &model)?;
@@ -334,7 +344,7 @@ pub fn create_plan<'py>(
         let b = &h.get().inner;
         check_belief_dim(&model, b.dim())?;
         let f = skip_below(
-            HistogramFilter::new(tracking(&model, static_world)?, b.grid().clone())?,
+            HistogramFilter::new(tracking(&model, static_world, outliers)?, b.grid().clone())?,
             filter,
         )?;
         plan_with(
@@ -352,7 +362,7 @@ pub fn create_plan<'py>(
         let b = &p.get().inner;
         check_belief_dim(&model, b.dim())?;
         let fs: ParticleFilterSettings = settings_from(filter, "particle filter settings")?;
-        let f = ParticleFilter::new(tracking(&model, static_world)?, fs)?;
+        let f = ParticleFilter::new(tracking(&model, static_world, outliers)?, fs)?;
         plan_with(
             py,
             &model,
@@ -529,6 +539,7 @@ where
 ///         needs `planner.fallback_goal_distance`).
 ///     seed: the planner's sampling stream (a non-negative integer).
 ///     static_world: the uncertain part never moves.
+///     outliers: `(weight, density)`, as for `create_plan`.
 ///     filter: a dict of particle-filter settings (particle beliefs), or
 ///         `{"skip_below": r}` (histogram beliefs: a measurement update
 ///         skips the cells below `r` of the most probable one's
@@ -553,7 +564,7 @@ where
 ///     does not fit the model. SolverError: no plan could be made. Any
 ///     exception a model, `world` or `on_update` raises, as itself.
 #[pyfunction]
-#[pyo3(signature = (model, belief, world, *, settings = None, seed = 0, static_world = true, filter = None, on_update = None))]
+#[pyo3(signature = (model, belief, world, *, settings = None, seed = 0, static_world = true, filter = None, on_update = None, outliers = None))]
 #[allow(clippy::too_many_arguments)]
 pub fn run_controller<'py>(
     py: Python<'py>,
@@ -565,6 +576,7 @@ pub fn run_controller<'py>(
     static_world: bool,
     filter: Option<&Bound<'py, PyAny>>,
     on_update: Option<&Bound<'py, PyAny>>,
+    outliers: Option<(f64, f64)>,
 ) -> PyResultOf<Bound<'py, PyDict>> {
     if let Some(f) = on_update.filter(|f| !f.is_callable()) {
         return Err(pyo3::exceptions::PyTypeError::new_err(format!(
@@ -588,7 +600,7 @@ pub fn run_controller<'py>(
         let b = h.get().inner.clone();
         check_belief_dim(&model, b.dim())?;
         let f = skip_below(
-            HistogramFilter::new(tracking(&model, static_world)?, b.grid().clone())?,
+            HistogramFilter::new(tracking(&model, static_world, outliers)?, b.grid().clone())?,
             filter,
         )?;
         let r = run_with(py, &model, &f, b, &mut world, settings, seed, on_update())?;
@@ -602,7 +614,7 @@ pub fn run_controller<'py>(
         let b = pb.get().inner.clone();
         check_belief_dim(&model, b.dim())?;
         let fs: ParticleFilterSettings = settings_from(filter, "particle filter settings")?;
-        let f = ParticleFilter::new(tracking(&model, static_world)?, fs)?;
+        let f = ParticleFilter::new(tracking(&model, static_world, outliers)?, fs)?;
         let r = run_with(py, &model, &f, b, &mut world, settings, seed, on_update())?;
         out.set_item("belief", ParticleBelief { inner: r.belief })?;
         out.set_item("termination", to_python(py, &r.termination)?)?;

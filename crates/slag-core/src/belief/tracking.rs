@@ -168,6 +168,8 @@ pub struct GaussianTracking<D, O> {
     /// Cholesky factor `L` of `Q = L Lᵀ`.
     q_chol: DMatrix<f64>,
     static_world: bool,
+    /// With outliers: `(ln(1 − w) + ln N's normaliser, ln(w·density))`.
+    outliers: Option<(f64, f64)>,
 }
 
 impl<D: Dynamics, O: Observation> GaussianTracking<D, O> {
@@ -193,7 +195,38 @@ impl<D: Dynamics, O: Observation> GaussianTracking<D, O> {
             layout,
             q_chol,
             static_world,
+            outliers: None,
         })
+    }
+
+    /// Makes the likelihood robust to outliers: a measurement is unrelated
+    /// to the state with probability `weight` (in `(0, 1)`), and then has
+    /// the density `density` (`> 0`; for a reading uniform over the
+    /// sensor's range, one over that range's volume), so
+    /// `p(z | x) = (1 − w) N(z; h(x), Q) + w · density`. A single wild
+    /// reading then costs every state about the same instead of moving the
+    /// belief onto whatever state explains it least badly (without it, one
+    /// reading far from all of them collapses a histogram onto its edge).
+    /// Errors name `weight` or `density`.
+    pub fn with_outliers(mut self, weight: f64, density: f64) -> Result<Self> {
+        if !(weight > 0.0 && weight < 1.0) {
+            return Err(Error::invalid(
+                "outlier weight",
+                format!("need 0 < w < 1, got {weight}"),
+            ));
+        }
+        if !(density.is_finite() && density > 0.0) {
+            return Err(Error::invalid(
+                "outlier density",
+                format!("need a finite density > 0, got {density}"),
+            ));
+        }
+        let p = self.q_chol.nrows() as f64;
+        // ln N(z; h, Q) = −½ p ln 2π − Σ ln L_ii − ½ |L⁻¹ r|².
+        let ln_norm =
+            -0.5 * p * std::f64::consts::TAU.ln() - self.q_chol.diagonal().map(f64::ln).sum();
+        self.outliers = Some(((-weight).ln_1p() + ln_norm, (weight * density).ln()));
+        Ok(self)
     }
 
     /// The planning dynamics.
@@ -229,7 +262,20 @@ impl<D: Dynamics, O: Observation> TrackingModel for GaussianTracking<D, O> {
             .ok_or_else(|| Error::NotPositiveDefinite {
                 what: "observation noise covariance Q".into(),
             })?;
-        Ok(-0.5 * whitened.norm_squared())
+        let gaussian = -0.5 * whitened.norm_squared();
+        Ok(match self.outliers {
+            None => gaussian,
+            Some((ln_inlier, ln_outlier)) => {
+                // ln(e^a + e^b), from the larger term.
+                let a = ln_inlier + gaussian;
+                let (hi, lo) = if a >= ln_outlier {
+                    (a, ln_outlier)
+                } else {
+                    (ln_outlier, a)
+                };
+                hi + (lo - hi).exp().ln_1p()
+            }
+        })
     }
 
     /// The selected states alone, one [`TrackingModel::log_likelihood`]
