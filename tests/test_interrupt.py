@@ -19,6 +19,18 @@ def _sigint():
     os.kill(os.getpid(), signal.SIGINT)
 
 
+@pytest.fixture(autouse=True)
+def _python_handles_sigint():
+    """Python's own SIGINT handler (raise KeyboardInterrupt), whatever the
+    test runner inherited: a process started in the background by a
+    non-interactive shell ignores SIGINT, and Python keeps that."""
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
 def test_ctrl_c_stops_a_trial():
     # Hard seed 8 runs ~460 filter updates; the signal comes long before
     # its end, and the trial stops within the plan and the update under way.
