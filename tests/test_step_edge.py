@@ -251,9 +251,9 @@ def test_outliers_make_the_filter_likelihood_the_mixture(prior, model):
             on_update=lambda update: True,  # stop after the first update
         )
 
-    # A reading that states with the edge right of the sensor explain (the
-    # sensor reads the baseline 0.6 there): the
-    # posterior by hand is the prior times (1 - w) N(z; h, σ²) + w d.
+    # A reading the states with the edge right of the sensor explain (there
+    # it reads the baseline, 0.6): the posterior by hand is the prior times
+    # (1 - w) N(z; h, σ²) + w d.
     run = first_update(0.58, (weight, density))
     assert run["updates"] == 1
     q = run["known"][0, 0]
