@@ -273,3 +273,12 @@ def test_outliers_make_the_filter_likelihood_the_mixture(prior, model):
     assert kept < 1e-6 < moved, (kept, moved)
     with pytest.raises(slag.ConfigError, match="outlier weight"):
         slag.run_controller(model, prior, FixedReadingWorld(0.093), outliers=(1.5, 1.0))
+
+
+def test_edge_mass_is_the_boundary_cells_probability():
+    p = np.random.default_rng(3).random((4, 3, 5))
+    belief = slag.HistogramBelief([0, 0, 0], [1, 1, 1], [4, 3, 5], probabilities=p)
+    inside = np.zeros_like(p, dtype=bool)
+    inside[1:-1, 1:-1, 1:-1] = True
+    assert belief.edge_mass == pytest.approx(p[~inside].sum() / p.sum(), rel=1e-12)
+    assert slag.HistogramBelief([0], [1], [10]).edge_mass == pytest.approx(0.2)

@@ -171,6 +171,14 @@ impl HistogramBelief {
         )
     }
 
+    /// The probability in the grid's boundary cells (first or last bin
+    /// along some axis): near 1 when the measurements point outside the
+    /// grid (the truth is not in it).
+    #[getter]
+    fn edge_mass(&self) -> f64 {
+        self.inner.edge_mass()
+    }
+
     /// `D_KL[self ‖ other]` in nats.
     fn kl_divergence(&self, other: &Self) -> PyResultOf<f64> {
         Ok(self.inner.kl_divergence(&other.inner)?)

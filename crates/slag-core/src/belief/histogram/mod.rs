@@ -183,6 +183,25 @@ impl HistogramBelief {
         out
     }
 
+    /// The probability in the cells on the grid's boundary (first or last
+    /// bin along some axis): a diagnostic of a grid that does not hold the
+    /// truth. Where the measurements point outside the grid the belief
+    /// piles up on its edge, and this rises towards 1 (a uniform belief
+    /// has the boundary cells' share, e.g. `2 / n` on `n` bins in 1-D).
+    /// An axis of one or two bins is all boundary.
+    pub fn edge_mass(&self) -> f64 {
+        let bins = self.grid.bins();
+        let p = &self.p;
+        let mut mass = 0.0;
+        self.grid.for_each_cell(|i, index, _| {
+            let on_edge = index.iter().zip(bins).any(|(&k, &n)| k == 0 || k + 1 == n);
+            if on_edge && let Some(&p) = p.get(i) {
+                mass += p;
+            }
+        });
+        mass
+    }
+
     /// The mean over cell centres.
     pub fn mean(&self) -> DVector<f64> {
         let d = self.grid.dim();

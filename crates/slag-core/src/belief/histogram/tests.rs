@@ -164,3 +164,20 @@ fn marginals_against_hand_values_and_each_marginal() {
         assert_eq!(m, &belief.marginal(d).unwrap());
     }
 }
+
+#[test]
+fn edge_mass_is_the_boundary_cells_probability() {
+    // 1-D: the first and last of five bins.
+    let b = line(&[0.1, 0.2, 0.3, 0.15, 0.25]);
+    assert!((b.edge_mass() - 0.35).abs() < 1e-15);
+    // 2-D, 4 × 3 uniform: all but the 2 × 1 interior cells (12 − 2 = 10).
+    let grid = Arc::new(Grid::new(vec![0.0, 0.0], vec![4.0, 3.0], vec![4, 3]).unwrap());
+    let uniform = HistogramBelief::uniform(grid.clone());
+    assert!((uniform.edge_mass() - 10.0 / 12.0).abs() < 1e-15);
+    // All mass on an interior cell (row 1, column 1 and row 2, column 1).
+    let mut p = vec![0.0; 12];
+    p[3 + 1] = 0.5;
+    p[2 * 3 + 1] = 0.5;
+    let inside = HistogramBelief::from_probabilities(grid, p).unwrap();
+    assert_eq!(inside.edge_mass(), 0.0);
+}
