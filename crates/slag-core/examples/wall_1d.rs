@@ -135,8 +135,8 @@ fn run(
     observer: &mut dyn Observer<HistogramBelief>,
 ) -> Result<(RunSummary<HistogramBelief>, f64)> {
     let grid = Arc::new(Grid::new(vec![0.5], vec![1.5], vec![200])?);
-    // `true`: the uncertain part is static (no process update to run).
-    let tracking = GaussianTracking::new(Wall1D, Wall1D, true)?;
+    // The wall never moves: no process update to run.
+    let tracking = GaussianTracking::new(Wall1D, Wall1D, UncertainMotion::Static)?;
     let filter = HistogramFilter::new(tracking, grid.clone())?;
     let mut settings = ControllerSettings {
         // `r` of the goal test `Θ(b, r) ≥ ω`, in the goal residual's units.

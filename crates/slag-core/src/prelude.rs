@@ -25,7 +25,7 @@
 
 pub use crate::belief::{
     BayesFilter, Belief, GaussianTracking, Grid, HistogramBelief, HistogramFilter, ParticleBelief,
-    ParticleFilter, ParticleFilterSettings, TrackingModel,
+    ParticleFilter, ParticleFilterSettings, TrackingModel, UncertainMotion,
 };
 pub use crate::model::{
     ActionBounds, DEFAULT_TOLERANCE, Dynamics, Goal, Observation, StateLayout, check_model,

@@ -207,7 +207,12 @@ impl TrackingModel for Uncertain {
 
 #[test]
 fn a_layout_without_an_uncertain_part_is_refused_where_the_model_is_built() {
-    let err = GaussianTracking::new(NothingUncertain, NothingUncertain, true).unwrap_err();
+    let err = GaussianTracking::new(
+        NothingUncertain,
+        NothingUncertain,
+        slag_core::belief::UncertainMotion::Static,
+    )
+    .unwrap_err();
     assert_invalid(&err, "uncertain");
     let err = ParticleFilter::new(NothingToTrack, ParticleFilterSettings::default()).unwrap_err();
     assert_invalid(&err, "uncertain");

@@ -471,9 +471,13 @@ fn q_that_is_not_positive_definite_is_rejected_up_front() {
             DMatrix::from_element(1, 1, 0.0)
         }
     }
-    let err = slag_core::belief::GaussianTracking::new(StepEdge, BadQ, true)
-        .err()
-        .unwrap();
+    let err = slag_core::belief::GaussianTracking::new(
+        StepEdge,
+        BadQ,
+        slag_core::belief::UncertainMotion::Static,
+    )
+    .err()
+    .unwrap();
     assert!(matches!(err, Error::NotPositiveDefinite { .. }), "{err}");
 }
 

@@ -99,8 +99,10 @@ fn a_reference_forwards_every_method_overrides_included() {
 /// models themselves.
 #[test]
 fn a_tracking_model_of_references_is_the_same_model() {
-    let owned = GaussianTracking::new(Marked, Marked, true).unwrap();
-    let lent = GaussianTracking::new(&Marked, &Marked, true).unwrap();
+    let owned =
+        GaussianTracking::new(Marked, Marked, slag_core::belief::UncertainMotion::Static).unwrap();
+    let lent = GaussianTracking::new(&Marked, &Marked, slag_core::belief::UncertainMotion::Static)
+        .unwrap();
     for (w, z) in [(0.7, 0.6), (0.2, 0.35), (1.5, -0.1)] {
         let a = owned.log_likelihood(&[0.1], &[w], &[z]).unwrap();
         let b = lent.log_likelihood(&[0.1], &[w], &[z]).unwrap();

@@ -8,6 +8,7 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use slag_core::belief::{
     BayesFilter, Belief, GaussianTracking, HistogramFilter, ParticleFilter, ParticleFilterSettings,
+    UncertainMotion,
 };
 use slag_core::model::Dynamics;
 use slag_core::nlp::SqpSettings;
@@ -239,7 +240,12 @@ fn tracking(
     static_world: bool,
     outliers: Option<(f64, f64)>,
 ) -> PyResultOf<Tracking> {
-    let t = GaussianTracking::new(model.clone(), model.clone(), static_world)?;
+    let motion = if static_world {
+        UncertainMotion::Static
+    } else {
+        UncertainMotion::Dynamics
+    };
+    let t = GaussianTracking::new(model.clone(), model.clone(), motion)?;
     Ok(match outliers {
         Some((weight, density)) => t.with_outliers(weight, density)?,
         None => t,

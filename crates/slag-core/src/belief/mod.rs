@@ -20,7 +20,7 @@ mod weights;
 pub use grid::{Grid, MAX_GRID_CELLS};
 pub use histogram::{HistogramBelief, HistogramFilter, KL_LOG_FLOOR, PROCESS_RELATIVE_FLOOR};
 pub use particle::{ParticleBelief, ParticleFilter, ParticleFilterSettings};
-pub use tracking::{GaussianTracking, TrackingModel, Transition};
+pub use tracking::{GaussianTracking, TrackingModel, Transition, UncertainMotion};
 pub use weights::MAX_BELIEF_SAMPLES;
 
 use nalgebra::DVector;

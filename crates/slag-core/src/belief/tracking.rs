@@ -157,6 +157,18 @@ pub(crate) fn check_uncertain(d: usize) -> Result<()> {
     }
 }
 
+/// How the uncertain part moves between measurements, for
+/// [`GaussianTracking::new`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum UncertainMotion {
+    /// It never moves (a static world, as in the step-edge domain): the
+    /// filter's process update is skipped.
+    Static,
+    /// It moves as the uncertain part of the [`Dynamics`]' `f(x, u)` says
+    /// (e.g. an object the robot pushes).
+    Dynamics,
+}
+
 /// A [`TrackingModel`] built from planning models: the likelihood is the
 /// Gaussian `N(z; h(x), Q)` of an [`Observation`], and the world moves as the
 /// uncertain part of a [`Dynamics`] says.
@@ -175,9 +187,10 @@ pub struct GaussianTracking<D, O> {
 impl<D: Dynamics, O: Observation> GaussianTracking<D, O> {
     /// Builds the model, checking that `Q` is positive definite and that
     /// the dynamics' layout has an uncertain part (`uncertain ≥ 1`). With
-    /// `static_world = true` the process update is skipped (the uncertain
-    /// part never moves, as in the step-edge domain).
-    pub fn new(dynamics: D, observation: O, static_world: bool) -> Result<Self> {
+    /// [`UncertainMotion::Static`] the process update is skipped (the
+    /// uncertain part never moves, as in the step-edge domain).
+    pub fn new(dynamics: D, observation: O, motion: UncertainMotion) -> Result<Self> {
+        let static_world = motion == UncertainMotion::Static;
         check_uncertain(dynamics.layout().uncertain)?;
         let p = observation.observation_dim();
         let q = observation.noise_covariance();

@@ -39,7 +39,7 @@ const DENSITY: f64 = 0.2;
 
 #[test]
 fn the_mixture_likelihood_is_its_formula() {
-    let robust = GaussianTracking::new(Range, Range, true)
+    let robust = GaussianTracking::new(Range, Range, slag_core::belief::UncertainMotion::Static)
         .unwrap()
         .with_outliers(WEIGHT, DENSITY)
         .unwrap();
@@ -59,12 +59,12 @@ fn the_mixture_likelihood_is_its_formula() {
 fn one_wild_reading_moves_the_robust_belief_little_and_the_plain_one_to_the_edge() {
     let grid = Arc::new(Grid::new(vec![0.5], vec![1.5], vec![200]).unwrap());
     let plain = HistogramFilter::new(
-        GaussianTracking::new(Range, Range, true).unwrap(),
+        GaussianTracking::new(Range, Range, slag_core::belief::UncertainMotion::Static).unwrap(),
         grid.clone(),
     )
     .unwrap();
     let robust = HistogramFilter::new(
-        GaussianTracking::new(Range, Range, true)
+        GaussianTracking::new(Range, Range, slag_core::belief::UncertainMotion::Static)
             .unwrap()
             .with_outliers(WEIGHT, DENSITY)
             .unwrap(),
@@ -103,7 +103,7 @@ fn bad_outlier_settings_name_the_setting() {
         (0.1, 0.0, "outlier density"),
         (0.1, f64::INFINITY, "outlier density"),
     ] {
-        let err = GaussianTracking::new(Range, Range, true)
+        let err = GaussianTracking::new(Range, Range, slag_core::belief::UncertainMotion::Static)
             .unwrap()
             .with_outliers(w, d)
             .unwrap_err();

@@ -182,7 +182,7 @@ pub type StepEdgeTracking = crate::belief::GaussianTracking<StepEdge, StepEdge>;
 
 /// The tracking model (static world, Gaussian likelihood of `h`).
 pub fn tracking() -> Result<StepEdgeTracking> {
-    crate::belief::GaussianTracking::new(StepEdge, StepEdge, true)
+    crate::belief::GaussianTracking::new(StepEdge, StepEdge, crate::belief::UncertainMotion::Static)
 }
 
 /// The 200-bin grid over `e ∈ [−0.25, 0.25]`.
