@@ -282,3 +282,25 @@ def test_edge_mass_is_the_boundary_cells_probability():
     inside[1:-1, 1:-1, 1:-1] = True
     assert belief.edge_mass == pytest.approx(p[~inside].sum() / p.sum(), rel=1e-12)
     assert slag.HistogramBelief([0], [1], [10]).edge_mass == pytest.approx(0.2)
+
+
+def test_a_run_says_how_many_goal_directed_solves_failed(prior):
+    # Three knots (two steps of at most 0.05 per plan): the edge, ~0.4 away,
+    # is out of reach of all three plans, whose goal-directed solves fail,
+    # and the information plans run instead.
+    short = slag.run_controller(
+        RUST,
+        prior,
+        StepEdgeWorld(0.093),
+        seed=7,
+        settings={"max_plans": 3, "planner": {"horizon": 3}},
+    )
+    assert short["termination"] == "plan_limit"
+    assert short["goal_solves_failed"] == len(short["plans"]) == 3
+    assert short["last_goal_status"] != "converged"
+    assert not any(p["goal_directed"] for p in short["plans"])
+    # With the default horizon every goal-directed solve converges here.
+    full = slag.run_controller(RUST, prior, StepEdgeWorld(0.093), seed=7)
+    assert full["termination"] == "goal_reached"
+    assert full["goal_solves_failed"] == 0 and full["last_goal_status"] == "converged"
+    assert all(p["goal_directed"] for p in full["plans"])

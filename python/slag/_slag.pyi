@@ -375,8 +375,12 @@ def run_controller(
     ``"stopped"``), an exception stops it and is raised from here.
     ``outliers`` as for ``create_plan``.
 
-    Returns ``termination``, ``updates``, ``goal_probability``, ``belief``
-    (the final one), ``plans`` and per-update arrays ``known``, ``z``,
+    Returns ``termination``, ``updates``, ``goal_probability``,
+    ``goal_solves_failed`` (plans whose goal-directed solve failed: most of
+    them in a ``"plan_limit"`` run say the goal is out of one plan's reach or
+    a model is not smooth along the way), ``last_goal_status`` (the last
+    one's SQP status, or ``None``), ``belief`` (the final one), ``plans`` and
+    per-update arrays ``known``, ``z``,
     ``action``, ``theta``, ``mode``, ``plan``, ``step``.
 
     Raises ``ConfigError`` for a bad setting or ``seed``, ``DimensionError``

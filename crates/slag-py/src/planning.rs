@@ -11,7 +11,7 @@ use slag_core::belief::{
     UncertainMotion,
 };
 use slag_core::model::Dynamics;
-use slag_core::nlp::SqpSettings;
+use slag_core::nlp::{SqpSettings, SqpStatus};
 use slag_core::planner::{
     Controller, ControllerSettings, DirTranRequest, DirTranSolution, Observer, Plan, PlanEnd,
     Planner, PlannerSettings, Transcription, UpdateEvent, WeightForm, check_plan_size,
@@ -489,6 +489,8 @@ struct RunData<B> {
     termination: slag_core::planner::Termination,
     updates: usize,
     goal_probability: f64,
+    goal_solves_failed: usize,
+    last_goal_status: Option<SqpStatus>,
     belief: B,
     recorder: Recorder,
 }
@@ -522,6 +524,8 @@ where
             termination: s.termination,
             updates: s.updates,
             goal_probability: s.goal_probability,
+            goal_solves_failed: s.goal_solves_failed,
+            last_goal_status: s.last_goal_status,
             belief: s.belief,
             recorder,
         })
@@ -560,7 +564,9 @@ where
 ///         raised from `run_controller`.
 ///
 /// Returns:
-///     dict: `termination`, `updates`, `goal_probability`, `belief` (the
+///     dict: `termination`, `updates`, `goal_probability`,
+///     `goal_solves_failed` (plans whose goal-directed solve failed),
+///     `last_goal_status` (the last one's SQP status, or `None`), `belief` (the
 ///     final one), `plans` (dicts as `create_plan`'s, with `end` and
 ///     `steps_executed`) and per-update arrays `known`, `z`, `action`,
 ///     `theta`, `mode`, `plan`, `step`.
@@ -614,6 +620,11 @@ pub fn run_controller<'py>(
         out.set_item("termination", to_python(py, &r.termination)?)?;
         out.set_item("updates", r.updates)?;
         out.set_item("goal_probability", r.goal_probability)?;
+        out.set_item("goal_solves_failed", r.goal_solves_failed)?;
+        out.set_item(
+            "last_goal_status",
+            r.last_goal_status.as_ref().map(|st| status_name(st).0),
+        )?;
         let d = h.get().inner.dim();
         (r.recorder, d)
     } else if let Ok(pb) = belief.cast::<ParticleBelief>() {
@@ -626,6 +637,11 @@ pub fn run_controller<'py>(
         out.set_item("termination", to_python(py, &r.termination)?)?;
         out.set_item("updates", r.updates)?;
         out.set_item("goal_probability", r.goal_probability)?;
+        out.set_item("goal_solves_failed", r.goal_solves_failed)?;
+        out.set_item(
+            "last_goal_status",
+            r.last_goal_status.as_ref().map(|st| status_name(st).0),
+        )?;
         let d = pb.get().inner.dim();
         (r.recorder, d)
     } else {
