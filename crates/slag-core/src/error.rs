@@ -149,6 +149,20 @@ pub(crate) fn check_finite_at(
     }
 }
 
+/// [`check_finite`] of a matrix a model returned, naming where it was
+/// evaluated (`at()`, formatted only on failure) but not its entries.
+pub(crate) fn check_finite_where(
+    what: &str,
+    values: &[f64],
+    at: impl FnOnce() -> String,
+) -> Result<()> {
+    if values.iter().all(|v| v.is_finite()) {
+        Ok(())
+    } else {
+        Err(Error::non_finite(format!("{what} at {}", at())))
+    }
+}
+
 /// A vector for a message: its entries, the first eight of a longer one.
 pub(crate) fn show_vector(v: &[f64]) -> String {
     const SHOWN: usize = 8;

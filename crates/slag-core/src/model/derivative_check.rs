@@ -414,6 +414,35 @@ mod tests {
     }
 
     #[test]
+    fn a_non_finite_jacobian_is_named_with_where_it_was_evaluated() {
+        struct NanJacobian;
+        impl Dynamics for NanJacobian {
+            fn layout(&self) -> StateLayout {
+                StateLayout::new(1, 1)
+            }
+            fn action_dim(&self) -> usize {
+                1
+            }
+            fn step(&self, x: &DVector<f64>, u: &DVector<f64>) -> Result<DVector<f64>> {
+                Ok(dvector![x[0] + u[0], x[1]])
+            }
+            fn jacobians(
+                &self,
+                _x: &DVector<f64>,
+                _u: &DVector<f64>,
+            ) -> Result<(DMatrix<f64>, DMatrix<f64>)> {
+                Ok((DMatrix::from_element(2, 2, f64::NAN), DMatrix::zeros(2, 1)))
+            }
+        }
+        let err = check_dynamics(&NanJacobian, &dvector![0.1, 0.2], &dvector![0.5]).unwrap_err();
+        assert!(
+            matches!(&err, Error::NonFinite { what }
+                if what == "dynamics Jacobian ∂f/∂x at x = [0.1, 0.2], u = [0.5]"),
+            "{err}"
+        );
+    }
+
+    #[test]
     fn a_function_of_the_wrong_length_is_blamed_not_its_jacobian() {
         /// A model whose `f`, `h` and `g` are each one component short.
         struct Short;

@@ -179,8 +179,16 @@ pub(crate) fn checked_jacobians<D: Dynamics + ?Sized>(
             b.len(),
         ));
     }
-    crate::error::check_finite("dynamics Jacobian ∂f/∂x", a.as_slice())?;
-    crate::error::check_finite("dynamics Jacobian ∂f/∂u", b.as_slice())?;
+    let at = || {
+        use crate::error::show_vector;
+        format!(
+            "x = {}, u = {}",
+            show_vector(x.as_slice()),
+            show_vector(u.as_slice())
+        )
+    };
+    crate::error::check_finite_where("dynamics Jacobian ∂f/∂x", a.as_slice(), at)?;
+    crate::error::check_finite_where("dynamics Jacobian ∂f/∂u", b.as_slice(), at)?;
     Ok((a, b))
 }
 

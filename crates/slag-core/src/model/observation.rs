@@ -104,7 +104,9 @@ pub(crate) fn checked_observation_jacobian<O: Observation + ?Sized>(
             h.len(),
         ));
     }
-    check_finite("observation Jacobian H(x)", h.as_slice())?;
+    crate::error::check_finite_where("observation Jacobian H(x)", h.as_slice(), || {
+        format!("x = {}", crate::error::show_vector(x.as_slice()))
+    })?;
     Ok(h)
 }
 
