@@ -7,8 +7,9 @@ rest over a box edge at ``e`` (uncertain, static); it reads
 over ``e`` is an equal mixture of ``N(±0.1, 0.03²)``; the sensor starts at
 ``-0.3``; the goal is ``q = e``.
 
-Run it: ``python examples/step_edge.py`` plans and runs one trial with the
-Python model and prints what the controller did.
+Run it: ``python examples/step_edge.py`` checks the model's derivatives,
+plans and runs one trial with the Python model and prints what the
+controller did.
 """
 
 from __future__ import annotations
@@ -123,6 +124,10 @@ class StepEdgeWorld:
 def main() -> None:
     import slag
 
+    # The derivatives written above, against finite differences, before
+    # planning with them (on the sigmoid's flank, where they are largest).
+    for check in slag.check_derivatives(StepEdge(), [0.02, 0.005], [0.01]):
+        assert check["passed"], check
     world = StepEdgeWorld(edge=0.08, seed=1)
     run = slag.run_controller(StepEdge(), histogram_prior(), world, seed=2)
     print(

@@ -304,3 +304,11 @@ def test_a_run_says_how_many_goal_directed_solves_failed(prior):
     assert full["termination"] == "goal_reached"
     assert full["goal_solves_failed"] == 0 and full["last_goal_status"] == "converged"
     assert all(p["goal_directed"] for p in full["plans"])
+
+
+def test_the_example_checks_its_derivatives_and_reaches_the_goal(capsys):
+    import step_edge
+
+    step_edge.main()
+    out = capsys.readouterr().out
+    assert out.startswith("goal_reached after "), out
