@@ -124,29 +124,20 @@ pub fn check_len(what: &str, expected: usize, len: usize) -> Result<()> {
 /// Checks that every value is finite, naming `what` otherwise (a
 /// [`Error::NonFinite`]).
 pub fn check_finite(what: &str, values: &[f64]) -> Result<()> {
-    if values.iter().all(|v| v.is_finite()) {
-        Ok(())
-    } else {
-        Err(Error::non_finite(what))
-    }
+    finite_or(values, || what.to_string())
 }
 
-/// [`check_finite`] of a model's output, naming also where it was
-/// evaluated (`at()`, e.g. `x = [0.1, 0.2]`, formatted only on failure).
+/// [`check_finite`] of a model's output, naming also its values and where
+/// it was evaluated (`at()`, e.g. `x = [0.1, 0.2]`; formatted only on
+/// failure).
 pub(crate) fn check_finite_at(
     what: &str,
     values: &[f64],
     at: impl FnOnce() -> String,
 ) -> Result<()> {
-    if values.iter().all(|v| v.is_finite()) {
-        Ok(())
-    } else {
-        Err(Error::non_finite(format!(
-            "{what} = {} at {}",
-            show_vector(values),
-            at()
-        )))
-    }
+    finite_or(values, || {
+        format!("{what} = {} at {}", show_vector(values), at())
+    })
 }
 
 /// [`check_finite`] of a matrix a model returned, naming where it was
@@ -156,10 +147,16 @@ pub(crate) fn check_finite_where(
     values: &[f64],
     at: impl FnOnce() -> String,
 ) -> Result<()> {
+    finite_or(values, || format!("{what} at {}", at()))
+}
+
+/// `Ok` if every value is finite, else an [`Error::NonFinite`] of
+/// `message()`.
+fn finite_or(values: &[f64], message: impl FnOnce() -> String) -> Result<()> {
     if values.iter().all(|v| v.is_finite()) {
         Ok(())
     } else {
-        Err(Error::non_finite(format!("{what} at {}", at())))
+        Err(Error::non_finite(message()))
     }
 }
 

@@ -451,11 +451,18 @@ fn a_region_scale_of_the_wrong_length_is_refused_when_the_planner_is_built() {
     let err = Controller::new(&StepEdge, &StepEdge, &StepEdge, &own, settings.clone())
         .err()
         .unwrap();
-    assert_dimension(&err, "planner.region_scale", 2, 3);
+    assert_invalid(&err, "planner.region_scale");
+    assert!(
+        err.to_string()
+            .contains("one length per state component (2), got 3"),
+        "{err}"
+    );
     let err =
         slag_core::planner::Planner::new(&StepEdge, &StepEdge, &StepEdge, &own, settings.planner)
             .err()
             .unwrap();
-    assert_dimension(&err, "region_scale (one per state component)", 2, 3);
-    assert!(!err.to_string().contains("planner."), "{err}");
+    match &err {
+        Error::InvalidArgument { field, .. } => assert_eq!(field, "region_scale"),
+        other => panic!("expected region_scale named, got {other:?}"),
+    }
 }

@@ -28,7 +28,7 @@
 
 use nalgebra::{DMatrix, DVector};
 
-use crate::error::{Error, Result, check_finite};
+use crate::error::{Error, Result, check_finite, check_len};
 use crate::model::{
     Dynamics, Goal, Observation, checked_jacobians, checked_observation_jacobian, checked_observe,
     checked_step,
@@ -166,9 +166,7 @@ impl std::fmt::Display for DerivativeCheck {
 
 /// Checks `x`'s length against the model's state dimension.
 fn check_state(what: &str, expected: usize, x: &DVector<f64>) -> Result<()> {
-    if x.len() != expected {
-        return Err(Error::dimension(what, expected, x.len()));
-    }
+    check_len(what, expected, x.len())?;
     check_finite(what, x.as_slice())
 }
 
@@ -217,13 +215,11 @@ pub fn check_observation<O: Observation + ?Sized>(
     let h = checked_observation_jacobian(observation, x)?;
     let dh = jacobian_of("observation h(x)", x, |xp| observation.observe(xp))?;
     let second = observation.jacobian_derivatives(x)?;
-    if second.len() != n {
-        return Err(Error::dimension(
-            "observation ∂H/∂x (one p × n matrix per state component)",
-            n,
-            second.len(),
-        ));
-    }
+    check_len(
+        "observation ∂H/∂x (one p × n matrix per state component)",
+        n,
+        second.len(),
+    )?;
     for d in &second {
         if d.shape() != (p, n) {
             return Err(Error::dimension(
@@ -253,9 +249,7 @@ pub fn check_goal<G: Goal + ?Sized>(
 ) -> Result<DerivativeCheck> {
     check_state("derivative check: state x", n, x)?;
     let g = goal.residual(x)?;
-    if g.len() != goal.dim() {
-        return Err(Error::dimension("goal residual g(x)", goal.dim(), g.len()));
-    }
+    check_len("goal residual g(x)", goal.dim(), g.len())?;
     crate::error::check_finite_at("goal residual g(x)", g.as_slice(), || {
         format!("x = {}", crate::error::show_vector(x.as_slice()))
     })?;

@@ -101,19 +101,7 @@ where
             filter,
             settings.planner.clone(),
         )
-        .map_err(|e| match e {
-            // The planner's settings are named by their path from here.
-            Error::DimensionMismatch {
-                what,
-                expected,
-                got,
-            } if what == crate::planner::cost::REGION_SCALE_LENGTH => Error::DimensionMismatch {
-                what: format!("planner.{what}"),
-                expected,
-                got,
-            },
-            other => other,
-        })?;
+        .map_err(crate::planner::settings::planner_field)?;
         Ok(Self { planner, settings })
     }
 

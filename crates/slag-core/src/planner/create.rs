@@ -151,11 +151,16 @@ where
         settings.validate()?;
         if let Some(scale) = &settings.region_scale {
             // (Found here rather than at the first plan.)
-            check_len(
-                crate::planner::cost::REGION_SCALE_LENGTH,
-                dynamics.layout().dim(),
-                scale.len(),
-            )?;
+            let n = dynamics.layout().dim();
+            if scale.len() != n {
+                return Err(Error::invalid(
+                    "region_scale",
+                    format!(
+                        "need one length per state component ({n}), got {}",
+                        scale.len()
+                    ),
+                ));
+            }
         }
         if let Some(tracking) = filter.layout() {
             let layout = dynamics.layout();

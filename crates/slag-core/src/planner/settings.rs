@@ -302,17 +302,22 @@ pub(crate) fn check_goal_set(radius: f64, omega: f64) -> Result<()> {
     Ok(())
 }
 
+/// A planner setting's error as seen from the controller's settings: its
+/// field named by its path from there (`planner.horizon`).
+pub(crate) fn planner_field(e: Error) -> Error {
+    match e {
+        Error::InvalidArgument { field, reason } => Error::InvalidArgument {
+            field: format!("planner.{field}"),
+            reason,
+        },
+        other => other,
+    }
+}
+
 impl ControllerSettings {
     /// Checks every field, naming the first bad one.
     pub fn validate(&self) -> Result<()> {
-        // The planner's fields are named by their path from here.
-        self.planner.validate().map_err(|e| match e {
-            Error::InvalidArgument { field, reason } => Error::InvalidArgument {
-                field: format!("planner.{field}"),
-                reason,
-            },
-            other => other,
-        })?;
+        self.planner.validate().map_err(planner_field)?;
         check_goal_set(self.goal_radius, self.goal_probability)?;
         match self.divergence {
             DivergenceTest::KlDivergence { threshold }
