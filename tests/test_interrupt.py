@@ -1,5 +1,6 @@
-"""Ctrl-C (SIGINT) stops a trial or an experiment running in Rust and raises
-``KeyboardInterrupt``, keeping an experiment's finished trials."""
+"""Ctrl-C (SIGINT) stops a trial, an experiment or a controller run whose
+planning runs in Rust, and raises ``KeyboardInterrupt``, keeping an
+experiment's finished trials."""
 
 import os
 import signal
@@ -76,3 +77,39 @@ def test_ctrl_c_stops_an_experiment_and_keeps_its_finished_trials(tmp_path):
         progress=lambda s, c: cached.append(c),
     )
     assert cached == [True]
+
+
+def test_ctrl_c_stops_planning_with_a_rust_model():
+    # A Rust model plans without calling back into Python: the run asks
+    # for signals between SQP iterations. One plan this size (300 knots, 20
+    # samples) takes ~200 iterations, half a minute here.
+    from step_edge import StepEdgeWorld, histogram_prior
+
+    planner = {"horizon": 300, "samples": 20}
+    world = StepEdgeWorld(0.093, seed=5)
+    # The time scale of this machine and build: five iterations of it.
+    started = time.monotonic()
+    slag.create_plan(
+        slag.StepEdgeModel(),
+        histogram_prior(),
+        world.known_state(),
+        settings={**planner, "sqp": {"max_iterations": 5}},
+        seed=7,
+    )
+    scale = time.monotonic() - started
+    timer = threading.Timer(0.3, _sigint)
+    started = time.monotonic()
+    timer.start()
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            slag.run_controller(
+                slag.StepEdgeModel(),
+                histogram_prior(),
+                world,
+                settings={"planner": planner},
+                seed=7,
+            )
+    finally:
+        timer.cancel()
+    elapsed = time.monotonic() - started
+    assert elapsed < 0.3 + scale, (elapsed, scale)

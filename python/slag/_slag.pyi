@@ -385,5 +385,7 @@ def run_controller(
 
     Raises ``ConfigError`` for a bad setting or ``seed``, ``DimensionError``
     if the belief does not fit the model, ``SolverError`` if no plan could
-    be made; a model's, ``world``'s or ``on_update``'s exception as itself.
+    be made; a model's, ``world``'s or ``on_update``'s exception as itself;
+    ``KeyboardInterrupt`` on Ctrl-C, also while a plan is being made (it is
+    abandoned: planning a long horizon can take minutes).
     """

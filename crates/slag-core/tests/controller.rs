@@ -843,3 +843,82 @@ fn the_summary_says_how_many_goal_directed_solves_failed() {
         }
     }
 }
+
+/// Counts the interrupt questions, and interrupts at the `at`-th.
+#[derive(Default)]
+struct InterruptAt {
+    at: Option<usize>,
+    asked: usize,
+    updates: usize,
+    /// Per plan made: (questions asked, updates made) once it was made,
+    /// and the SQP iterations of its solves.
+    plans: Vec<(usize, usize, usize)>,
+}
+impl Observer<HistogramBelief> for InterruptAt {
+    fn on_plan(&mut self, _index: usize, plan: &Plan<HistogramBelief>) {
+        let iterations = plan.solves.iter().map(|s| s.sqp.history.len()).sum();
+        self.plans.push((self.asked, self.updates, iterations));
+    }
+    fn on_update(&mut self, _event: &UpdateEvent<'_, HistogramBelief>) {
+        self.updates += 1;
+    }
+    fn interrupt_requested(&mut self) -> bool {
+        self.asked += 1;
+        self.at == Some(self.asked)
+    }
+}
+
+/// The interrupt is asked once per SQP iteration of every plan's solves
+/// (asking changes nothing), and a `true` abandons the plan being made: the
+/// run ends `Stopped` with the plans and updates made before it.
+#[test]
+fn an_observer_can_interrupt_planning() {
+    use rand::SeedableRng;
+    use slag_core::planner::Termination;
+    let filter = step_edge::histogram_filter().unwrap();
+    let controller =
+        Controller::new(&StepEdge, &StepEdge, &StepEdge, &filter, trial_settings()).unwrap();
+    let run = |observer: &mut dyn Observer<HistogramBelief>| {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        let edge = StepEdge::sample_edge(&mut rng);
+        let mut world = step_edge::StepEdgeWorld::new(step_edge::START, edge, rng.clone()).unwrap();
+        controller
+            .run(
+                step_edge::histogram_prior().unwrap(),
+                &mut world,
+                observer,
+                &mut rng,
+            )
+            .unwrap()
+    };
+    let plain = run(&mut NoObserver);
+    let mut counting = InterruptAt::default();
+    let counted = run(&mut counting);
+    assert_eq!(counted.termination, plain.termination);
+    assert_eq!(counted.updates, plain.updates);
+    assert_eq!(counted.plan_ends, plain.plan_ends);
+    assert_eq!(
+        counted.belief.log_probabilities(),
+        plain.belief.log_probabilities()
+    );
+    assert!(counting.plans.len() >= 2, "{} plans", counting.plans.len());
+    // Once per iteration of the kept solves (step-edge plans have no
+    // seeds, so no other solve runs).
+    let iterations: usize = counting.plans.iter().map(|p| p.2).sum();
+    assert_eq!(counting.asked, iterations);
+    // Interrupted at the first question while the second plan is made
+    // (the first plan was made after `asked_before` questions).
+    let asked_before = counting.plans[0].0;
+    let updates_before = counting.plans[1].1;
+    let mut interrupt = InterruptAt {
+        at: Some(asked_before + 1),
+        ..InterruptAt::default()
+    };
+    let stopped = run(&mut interrupt);
+    assert_eq!(stopped.termination, Termination::Stopped);
+    assert_eq!(stopped.plans, 1);
+    assert_eq!(stopped.plan_ends, plain.plan_ends[..1]);
+    assert_eq!(stopped.updates, updates_before);
+    assert_eq!(interrupt.asked, asked_before + 1);
+    assert_eq!(interrupt.plans.len(), 1);
+}

@@ -802,3 +802,71 @@ fn trial_points_that_cannot_be_evaluated_are_counted() {
         0
     );
 }
+
+/// The iteration callback sees every iteration's statistics as the solve
+/// reports them, changes nothing when it lets the solve go on, and a
+/// `Break` ends the solve at the last accepted point of that iteration.
+#[test]
+fn an_iteration_callback_sees_each_iteration_and_can_stop_the_solve() {
+    use std::ops::ControlFlow;
+    let sqp = Sqp::new(SqpSettings::default()).unwrap();
+    let y0 = [1.0, 5.0, 5.0, 1.0];
+    let plain = sqp.solve(&Hs71, &y0).unwrap();
+    let mut seen = Vec::new();
+    let watched = sqp
+        .solve_observed(&Hs71, &y0, &mut |stats| {
+            seen.push(stats.clone());
+            ControlFlow::Continue(())
+        })
+        .unwrap();
+    assert_eq!(watched, plain, "watching a solve changes it");
+    assert_eq!(seen, plain.history);
+    assert!(plain.iterations > 3, "{} iterations", plain.iterations);
+    // Stopped after the third iteration: the point is where the third
+    // left it, as a solve limited to three iterations leaves it.
+    let mut asked = 0;
+    let stopped = sqp
+        .solve_observed(&Hs71, &y0, &mut |_| {
+            asked += 1;
+            if asked == 3 {
+                ControlFlow::Break(())
+            } else {
+                ControlFlow::Continue(())
+            }
+        })
+        .unwrap();
+    assert_eq!(stopped.status, SqpStatus::Interrupted);
+    assert_eq!((asked, stopped.iterations), (3, 3));
+    let limited = solve(
+        &Hs71,
+        &y0,
+        SqpSettings {
+            max_iterations: 3,
+            ..SqpSettings::default()
+        },
+    );
+    assert_eq!(limited.status, SqpStatus::IterationLimit);
+    assert_eq!(stopped.y, limited.y);
+    assert_eq!(stopped.history, limited.history);
+    // A `Break` on the first iteration stops there; on the iteration that
+    // converges, it keeps `Converged`.
+    let last = sqp
+        .solve_observed(&Hs71, &y0, &mut |_| ControlFlow::Break(()))
+        .unwrap();
+    assert_eq!(last.status, SqpStatus::Interrupted);
+    assert_eq!(last.iterations, 1);
+    let mut count = 0;
+    let n = plain.history.len();
+    let at_end = sqp
+        .solve_observed(&Hs71, &y0, &mut |_| {
+            count += 1;
+            if count == n {
+                ControlFlow::Break(())
+            } else {
+                ControlFlow::Continue(())
+            }
+        })
+        .unwrap();
+    assert_eq!(at_end.status, SqpStatus::Converged);
+    assert_eq!(at_end.y, plain.y);
+}

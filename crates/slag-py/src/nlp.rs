@@ -265,6 +265,7 @@ pub(crate) fn status_name(status: &SqpStatus) -> (&'static str, String) {
         SqpStatus::IterationLimit => ("iteration_limit", String::new()),
         SqpStatus::Stalled => ("stalled", String::new()),
         SqpStatus::QpFailure { reason } => ("qp_failure", reason.clone()),
+        SqpStatus::Interrupted => ("interrupted", String::new()),
     }
 }
 

@@ -476,6 +476,18 @@ impl<B: Belief + crate::beliefs::ToPython> Observer<B> for Recorder {
     fn stop_requested(&mut self) -> bool {
         self.stop
     }
+    /// Ctrl-C while planning: the plan is abandoned and `run_controller`
+    /// raises `KeyboardInterrupt` (a Python model's or world's callbacks
+    /// see the signal themselves; a Rust model's planning has none).
+    fn interrupt_requested(&mut self) -> bool {
+        if self.error.is_none()
+            && let Err(error) = Python::attach(|py| py.check_signals())
+        {
+            self.error = Some(error);
+            self.stop = true;
+        }
+        self.error.is_some()
+    }
     fn on_plan_end(&mut self, index: usize, end: PlanEnd, steps: usize) {
         if let Some(p) = self.plans.get_mut(index) {
             p.end = Some(end);
@@ -575,6 +587,8 @@ where
 ///     ConfigError: a bad setting or `seed`. DimensionError: the belief
 ///     does not fit the model. SolverError: no plan could be made. Any
 ///     exception a model, `world` or `on_update` raises, as itself.
+///     KeyboardInterrupt: Ctrl-C, also while a plan is being made (it is
+///     abandoned: planning a long horizon can take minutes).
 #[pyfunction]
 #[pyo3(signature = (model, belief, world, *, settings = None, seed = 0, static_world = true, filter = None, on_update = None, outliers = None))]
 #[allow(clippy::too_many_arguments)]

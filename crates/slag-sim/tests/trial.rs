@@ -787,6 +787,59 @@ fn an_interrupted_trial_stops_after_the_update_that_asked() {
     );
 }
 
+/// Counts the sink's stop questions, the updates and the plans streamed;
+/// stops at question `at`.
+#[derive(Default)]
+struct AskCount {
+    at: Option<usize>,
+    asked: usize,
+    /// The questions asked before each update.
+    asked_at_update: Vec<usize>,
+    /// The plans streamed before each update.
+    plans_at_update: Vec<usize>,
+    plans: usize,
+}
+impl TrialSink for AskCount {
+    fn on_update(&mut self, _record: &UpdateRecord) {
+        self.asked_at_update.push(self.asked);
+        self.plans_at_update.push(self.plans);
+    }
+    fn on_plan(&mut self, _record: &PlanRecord) {
+        self.plans += 1;
+    }
+    fn interrupted(&mut self) -> bool {
+        self.asked += 1;
+        self.at == Some(self.asked)
+    }
+}
+
+/// The stop question is also asked while the robot plans (once per SQP
+/// iteration): a stop then abandons the plan being made, and the trial
+/// ends with the updates before it.
+#[test]
+fn an_interrupt_while_planning_stops_before_the_plan_is_made() {
+    let config = TrialConfig::default();
+    let mut counting = AskCount::default();
+    run_trial_observed(&config, Contingency::Hard, 2, &mut counting).unwrap();
+    // After update `n` one question (the stop between updates); more
+    // before update `n + 1` are the next plan's SQP iterations.
+    let asked = &counting.asked_at_update;
+    let n = (1..asked.len())
+        .find(|&n| asked[n] - asked[n - 1] > 2)
+        .expect("a re-plan with SQP iterations");
+    let mut inside = AskCount {
+        at: Some(asked[n - 1] + 2),
+        ..AskCount::default()
+    };
+    let err = run_trial_observed(&config, Contingency::Hard, 2, &mut inside).unwrap_err();
+    assert!(matches!(err, SimError::Interrupted { .. }), "{err}");
+    assert_eq!(inside.asked, asked[n - 1] + 2);
+    assert_eq!(inside.asked_at_update.len(), n, "updates streamed");
+    // The plan that ended before the interrupted one was streamed, and
+    // nothing after it.
+    assert_eq!(inside.plans, counting.plans_at_update[n]);
+}
+
 #[test]
 fn an_interrupted_experiment_keeps_its_finished_trials_and_names_them() {
     let base = std::env::temp_dir().join(format!("slag-exp-stop-{}", std::process::id()));

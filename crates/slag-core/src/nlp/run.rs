@@ -2,6 +2,8 @@
 //! acceptance of a step, the KKT test and the final report. One iteration
 //! itself is in [`iteration`](super::iteration).
 
+use std::ops::ControlFlow;
+
 use crate::error::{Error, Result, check_finite, check_len};
 use crate::nlp::eval::{Bounds, Derivatives, Values};
 use crate::nlp::hessian::HessianModel;
@@ -72,15 +74,29 @@ impl<'a, P: NonlinearProgram + ?Sized> Run<'a, P> {
         })
     }
 
-    /// Iterates until a stop; the report.
-    pub(super) fn run(mut self) -> Result<SqpSolution> {
+    /// Iterates until a stop, showing `on_iteration` each iteration's
+    /// statistics (a `Break` after an iteration that did not end the solve
+    /// stops it with [`SqpStatus::Interrupted`]); the report.
+    pub(super) fn run(
+        mut self,
+        on_iteration: &mut dyn FnMut(&IterationStats) -> ControlFlow<()>,
+    ) -> Result<SqpSolution> {
         let status = loop {
             if self.iterations >= self.s.max_iterations {
                 break SqpStatus::IterationLimit;
             }
             self.iterations += 1;
-            if let Some(status) = self.iterate()? {
+            let recorded = self.history.len();
+            let status = self.iterate()?;
+            let flow = match self.history.get(recorded..) {
+                Some([.., stats]) => on_iteration(stats),
+                _ => ControlFlow::Continue(()),
+            };
+            if let Some(status) = status {
                 break status;
+            }
+            if flow.is_break() {
+                break SqpStatus::Interrupted;
             }
         };
         Ok(self.finish(status))

@@ -33,6 +33,10 @@ pub enum SqpStatus {
         /// Clarabel's status and iteration count.
         reason: String,
     },
+    /// The caller's iteration callback asked to stop
+    /// ([`Sqp::solve_observed`](crate::nlp::Sqp::solve_observed)); `y` is
+    /// the last accepted point.
+    Interrupted,
 }
 
 /// One SQP iteration: the QP step from the current point and its trial.

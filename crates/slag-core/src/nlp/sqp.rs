@@ -40,9 +40,11 @@
 //! Non-finite values or malformed derivatives at the starting point or at an
 //! accepted point are errors.
 
+use std::ops::ControlFlow;
+
 use crate::error::Result;
 use crate::nlp::run::Run;
-use crate::nlp::{NonlinearProgram, SqpSettings, SqpSolution};
+use crate::nlp::{IterationStats, NonlinearProgram, SqpSettings, SqpSolution};
 #[cfg(doc)]
 use crate::{Error, nlp::HessianApproximation, nlp::SqpStatus};
 
@@ -76,6 +78,47 @@ impl Sqp {
         problem: &P,
         y0: &[f64],
     ) -> Result<SqpSolution> {
-        Run::new(&self.settings, problem, y0)?.run()
+        self.solve_observed(problem, y0, &mut |_| ControlFlow::Continue(()))
+    }
+
+    /// [`Sqp::solve`], showing `on_iteration` each iteration's statistics
+    /// as it ends (the entries of [`SqpSolution::history`], in order): for
+    /// progress reports, and to stop a long solve early (Ctrl-C, a
+    /// deadline). Returning `ControlFlow::Break(())` ends the solve there
+    /// with [`SqpStatus::Interrupted`] and the last accepted point (unless
+    /// that iteration ended it anyway, which keeps its own status).
+    ///
+    /// ```
+    /// use std::ops::ControlFlow;
+    /// use slag_core::nlp::{NonlinearProgram, Sqp, SqpSettings, SqpStatus};
+    ///
+    /// /// min (y − 3)², unconstrained.
+    /// struct Shift;
+    /// impl NonlinearProgram for Shift {
+    ///     fn num_variables(&self) -> usize { 1 }
+    ///     fn objective(&self, y: &[f64]) -> slag_core::Result<f64> { Ok((y[0] - 3.0).powi(2)) }
+    ///     fn gradient(&self, y: &[f64], g: &mut [f64]) -> slag_core::Result<()> {
+    ///         g[0] = 2.0 * (y[0] - 3.0);
+    ///         Ok(())
+    ///     }
+    /// }
+    /// let sqp = Sqp::new(SqpSettings::default()).unwrap();
+    /// let mut seen = 0;
+    /// let solution = sqp
+    ///     .solve_observed(&Shift, &[0.0], &mut |_stats| {
+    ///         seen += 1;
+    ///         ControlFlow::Break(()) // stop after the first iteration
+    ///     })
+    ///     .unwrap();
+    /// assert_eq!(solution.status, SqpStatus::Interrupted);
+    /// assert_eq!((seen, solution.iterations), (1, 1));
+    /// ```
+    pub fn solve_observed<P: NonlinearProgram + ?Sized>(
+        &self,
+        problem: &P,
+        y0: &[f64],
+        on_iteration: &mut dyn FnMut(&IterationStats) -> ControlFlow<()>,
+    ) -> Result<SqpSolution> {
+        Run::new(&self.settings, problem, y0)?.run(on_iteration)
     }
 }

@@ -23,7 +23,8 @@ pub enum Termination {
     UpdateLimit,
     /// The plan limit was reached first.
     PlanLimit,
-    /// The observer asked to stop ([`Observer::stop_requested`]).
+    /// The observer asked to stop ([`Observer::stop_requested`], or
+    /// [`Observer::interrupt_requested`] while a plan was being made).
     Stopped,
 }
 
@@ -185,15 +186,18 @@ where
             if let Some(w) = warm.as_mut() {
                 w.resize(steps, DVector::zeros(self.planner.dynamics.action_dim()));
             }
-            let plan = self.planner.create_plan_with_horizon(
+            let Some(plan) = self.planner.create_plan_until(
                 &belief,
                 samples,
                 warm.as_deref(),
-                s.goal_radius,
-                s.goal_probability,
+                (s.goal_radius, s.goal_probability),
                 with_kl,
                 steps + 1,
-            )?;
+                &mut || observer.interrupt_requested(),
+            )?
+            else {
+                break Termination::Stopped;
+            };
             if let Some(goal_solve) = plan.solves.first() {
                 goal_solves_failed += usize::from(!goal_solve.converged());
                 last_goal_status = Some(goal_solve.sqp.status.clone());

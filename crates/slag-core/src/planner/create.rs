@@ -1,14 +1,17 @@
 //! `CreatePlan` (docs/spec/ALGORITHM.md §6, the paper's Algorithm 2).
 
+use std::ops::ControlFlow;
+
 use nalgebra::DVector;
 use rand::RngCore;
 
 use crate::belief::{BayesFilter, Belief, Transition};
 use crate::error::{Error, Result, check_len};
 use crate::model::{Dynamics, Goal, Observation, StateLayout};
+use crate::nlp::IterationStats;
 use crate::planner::PlannerSettings;
 use crate::planner::settings::{check_goal_set, check_plan_size};
-use crate::planner::solve::{DirTranRequest, DirTranSolution, solve_dirtran};
+use crate::planner::solve::{DirTranRequest, DirTranSolution, solve_dirtran_observed};
 
 /// Starting action sequences for the goal-directed solve, from the user's
 /// knowledge of the domain (a sweep, a push). The SQP is a local method:
@@ -334,6 +337,46 @@ where
         with_nominal: bool,
         horizon: usize,
     ) -> Result<Plan<F::Belief>> {
+        self.create_plan_until(
+            belief,
+            samples,
+            initial_actions,
+            (radius, omega),
+            with_nominal,
+            horizon,
+            &mut || false,
+        )?
+        .ok_or_else(|| Error::invalid("create plan", "internal: interrupted without a stop"))
+    }
+
+    /// [`Planner::create_plan_with_horizon`], asking `stop` before every
+    /// SQP iteration of its solves: `Ok(None)` once it says `true` (the
+    /// plan being made is abandoned).
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn create_plan_until(
+        &self,
+        belief: &F::Belief,
+        samples: Vec<DVector<f64>>,
+        initial_actions: Option<&[DVector<f64>]>,
+        (radius, omega): (f64, f64),
+        with_nominal: bool,
+        horizon: usize,
+        stop: &mut dyn FnMut() -> bool,
+    ) -> Result<Option<Plan<F::Belief>>> {
+        // Once `stop` says so, the plan is abandoned after the solve under
+        // way (even if its last iteration converged).
+        let mut stopped = false;
+        let mut solve = |request: &DirTranRequest<'_, D, O, G>, start: &[DVector<f64>]| {
+            let solution = solve_dirtran_observed(request, start, &mut |_: &IterationStats| {
+                stopped = stopped || stop();
+                if stopped {
+                    ControlFlow::Break(())
+                } else {
+                    ControlFlow::Continue(())
+                }
+            })?;
+            Ok::<_, Error>((!stopped).then_some(solution))
+        };
         check_goal_set(radius, omega)?;
         check_plan_size(samples.len(), horizon)?;
         let layout = self.dynamics.layout();
@@ -341,10 +384,14 @@ where
         let zeros = vec![DVector::zeros(self.dynamics.action_dim()); steps];
         let start = initial_actions.unwrap_or(&zeros);
         let request = self.request(&samples, Some(self.goal), horizon);
-        let mut goal_solve = solve_dirtran(&request, start)?;
+        let Some(mut goal_solve) = solve(&request, start)? else {
+            return Ok(None);
+        };
         if let Some(seeds) = self.seeds {
             for seed in seeds.seeds(&samples, horizon) {
-                let candidate = solve_dirtran(&request, &seed)?;
+                let Some(candidate) = solve(&request, &seed)? else {
+                    return Ok(None);
+                };
                 let better = match (candidate.converged(), goal_solve.converged()) {
                     (true, false) => true,
                     (true, true) => candidate.evaluation.cost < goal_solve.evaluation.cost,
@@ -384,7 +431,9 @@ where
         }
         if want_information {
             let warm = plan.solves[0].actions.clone();
-            let info = solve_dirtran(&self.request(&samples, None, horizon), &warm)?;
+            let Some(info) = solve(&self.request(&samples, None, horizon), &warm)? else {
+                return Ok(None);
+            };
             // Keep the goal-directed plan when the information plan failed
             // and the goal-directed one did not.
             let mut use_info = info.converged() || !plan.solves[0].converged();
@@ -411,6 +460,6 @@ where
         if need_nominal && plan.nominal_beliefs.is_none() {
             plan.nominal_beliefs = Some(self.nominal_beliefs(belief, plan.chosen_solve())?);
         }
-        Ok(plan)
+        Ok(Some(plan))
     }
 }

@@ -18,5 +18,7 @@ pub use settings::{
     PlannerSettings, ReplanHorizon, check_plan_size,
 };
 pub use shooting::ShootingTranscription;
-pub use solve::{DirTranRequest, DirTranSolution, Transcription, solve_dirtran};
+pub use solve::{
+    DirTranRequest, DirTranSolution, Transcription, solve_dirtran, solve_dirtran_observed,
+};
 pub use world::{Measurement, NoObserver, Observer, PlanEnd, UpdateEvent, World};

@@ -1,10 +1,12 @@
 //! Solving one direct transcription and checking what came back.
 
+use std::ops::ControlFlow;
+
 use nalgebra::DVector;
 
 use crate::error::Result;
 use crate::model::{ActionBounds, Dynamics, Goal, Observation};
-use crate::nlp::{Sqp, SqpSettings, SqpSolution, SqpStatus};
+use crate::nlp::{IterationStats, Sqp, SqpSettings, SqpSolution, SqpStatus};
 use crate::planner::cost::{ObservationDistance, PlanEvaluation, evaluate_plan_with};
 use crate::planner::dirtran::{DirectTranscription, WeightForm};
 use crate::planner::shooting::ShootingTranscription;
@@ -93,6 +95,23 @@ where
     O: Observation + ?Sized,
     G: Goal + ?Sized,
 {
+    solve_dirtran_observed(request, initial_actions, &mut |_| ControlFlow::Continue(()))
+}
+
+/// [`solve_dirtran`], showing `on_iteration` each SQP iteration (see
+/// [`Sqp::solve_observed`]): a `Break` ends the solve with
+/// [`SqpStatus::Interrupted`], its actions those of the last accepted
+/// point (rolled out and evaluated as any other's).
+pub fn solve_dirtran_observed<D, O, G>(
+    request: &DirTranRequest<'_, D, O, G>,
+    initial_actions: &[DVector<f64>],
+    on_iteration: &mut dyn FnMut(&IterationStats) -> ControlFlow<()>,
+) -> Result<DirTranSolution>
+where
+    D: Dynamics + ?Sized,
+    O: Observation + ?Sized,
+    G: Goal + ?Sized,
+{
     let bounds: ActionBounds = request.dynamics.action_bounds();
     let (sqp, raw_actions, transcribed) = match request.transcription {
         Transcription::Direct => {
@@ -107,7 +126,7 @@ where
             )?
             .with_region_scale(request.region_scale)?;
             let y0 = problem.initial_point(initial_actions)?;
-            let sqp = Sqp::new(request.sqp.clone())?.solve(&problem, &y0)?;
+            let sqp = Sqp::new(request.sqp.clone())?.solve_observed(&problem, &y0, on_iteration)?;
             let actions = problem.actions(&sqp.y);
             let k = request.samples.len();
             let transcribed: Vec<Vec<(DVector<f64>, f64)>> = (0..k)
@@ -135,7 +154,7 @@ where
             )?
             .with_region_scale(request.region_scale)?;
             let y0 = problem.initial_point(initial_actions)?;
-            let sqp = Sqp::new(request.sqp.clone())?.solve(&problem, &y0)?;
+            let sqp = Sqp::new(request.sqp.clone())?.solve_observed(&problem, &y0, on_iteration)?;
             let actions = problem.actions(&sqp.y);
             (sqp, actions, None)
         }

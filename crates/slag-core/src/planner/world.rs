@@ -129,6 +129,17 @@ pub trait Observer<B> {
     fn stop_requested(&mut self) -> bool {
         false
     }
+
+    /// Asked while a plan is being made, after each SQP iteration of its
+    /// solves: `true` abandons that plan at once and ends the run with
+    /// [`Termination::Stopped`](super::Termination::Stopped) (no action of
+    /// it executed, no [`Observer::on_plan`] for it); the summary's belief
+    /// is the current one. For Ctrl-C and deadlines: planning a large
+    /// problem can take minutes, and [`Observer::stop_requested`] is asked
+    /// only between updates. Default: never.
+    fn interrupt_requested(&mut self) -> bool {
+        false
+    }
 }
 
 /// An observer that does nothing.

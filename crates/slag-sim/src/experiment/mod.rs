@@ -127,8 +127,8 @@ pub trait Progress: Sync {
     /// finished trial's record that cannot be used, so the trial runs
     /// again).
     fn note(&self, _message: &str) {}
-    /// Asked before each trial and after each filter update of a running
-    /// one: `true` stops the run (the running trials end where they are,
+    /// Asked before each trial, and after each filter update and each SQP
+    /// iteration of a running one: `true` stops the run (the running trials end where they are,
     /// no new one starts) and [`run_experiment`] returns
     /// [`SimError::Interrupted`], the finished trials kept on disk for a
     /// re-run to skip. Default: never.

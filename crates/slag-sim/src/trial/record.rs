@@ -113,6 +113,14 @@ impl<'a> Recorder<'a> {
         self.interrupted
     }
 
+    /// Asks the sink whether to stop, until it has said so once.
+    fn poll_interrupt(&mut self) -> bool {
+        if !self.interrupted && self.sink.interrupted() {
+            self.interrupted = true;
+        }
+        self.interrupted
+    }
+
     /// Where the target's face has gone, once the check has stopped the
     /// run (see [`TargetMotion::moved_to`]).
     pub fn moved_to(&self) -> Option<crate::robot::FrontLine> {
@@ -282,10 +290,11 @@ impl Observer<HistogramBelief> for Recorder<'_> {
     }
 
     fn stop_requested(&mut self) -> bool {
-        if !self.interrupted && self.sink.interrupted() {
-            self.interrupted = true;
-        }
-        self.stop || self.interrupted
+        self.poll_interrupt() || self.stop
+    }
+
+    fn interrupt_requested(&mut self) -> bool {
+        self.poll_interrupt()
     }
 }
 

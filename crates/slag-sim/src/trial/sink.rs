@@ -35,7 +35,9 @@ pub trait TrialSink {
     /// stopped.
     fn on_relocalise(&mut self, _line: &FrontLine) {}
 
-    /// Asked after every filter update: `true` ends the trial there with
+    /// Asked after every filter update, and after every SQP iteration while
+    /// the robot plans (a plan takes a good part of a second; a large
+    /// planner configuration, minutes): `true` ends the trial there with
     /// [`SimError::Interrupted`](crate::SimError::Interrupted) and no
     /// result (the records already streamed stay streamed). Default: never.
     fn interrupted(&mut self) -> bool {
