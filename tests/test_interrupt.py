@@ -7,6 +7,7 @@ import signal
 import threading
 import time
 
+import numpy as np
 import pytest
 
 import slag
@@ -109,6 +110,51 @@ def test_ctrl_c_stops_planning_with_a_rust_model():
                 settings={"planner": planner},
                 seed=7,
             )
+    finally:
+        timer.cancel()
+    elapsed = time.monotonic() - started
+    assert elapsed < 0.3 + scale, (elapsed, scale)
+
+
+@pytest.mark.parametrize("call", ["create_plan", "solve_dirtran"])
+def test_ctrl_c_stops_a_plan_or_a_solve_with_a_rust_model(call):
+    from step_edge import START, histogram_prior
+
+    planner = {"horizon": 300, "samples": 20}
+    model = slag.StepEdgeModel()
+    if call == "create_plan":
+
+        def run(**sqp):
+            slag.create_plan(
+                model,
+                histogram_prior(),
+                [START],
+                settings={**planner, "sqp": sqp},
+                seed=7,
+            )
+
+    else:
+        plan = slag.create_plan(
+            model,
+            histogram_prior(),
+            [START],
+            settings={"horizon": 300, "samples": 20, "sqp": {"max_iterations": 1}},
+            seed=7,
+        )
+        samples = np.asarray(plan["samples"])
+
+        def run(**sqp):
+            slag.solve_dirtran(model, samples, horizon=300, sqp=sqp)
+
+    started = time.monotonic()
+    run(max_iterations=5)
+    scale = time.monotonic() - started
+    timer = threading.Timer(0.3, _sigint)
+    started = time.monotonic()
+    timer.start()
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            run()
     finally:
         timer.cancel()
     elapsed = time.monotonic() - started

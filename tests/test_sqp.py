@@ -161,3 +161,33 @@ def test_trial_points_where_the_objective_is_nan_are_counted():
     assert r.unevaluated_trials > 0
     assert r.x[0] <= 1.5
     assert slag.minimize(lambda x: (x[0] - 1.0) ** 2, [0.0]).unevaluated_trials == 0
+
+
+def test_a_callback_sees_each_iteration_and_can_stop_the_solve():
+    seen = []
+    watched = solve_hs71(callback=lambda stats: seen.append(stats))
+    plain = solve_hs71()
+    np.testing.assert_array_equal(watched.x, plain.x)
+    assert watched.iterations == plain.iterations == len(seen)
+    assert [s["iteration"] for s in seen] == list(range(1, len(seen) + 1))
+    # The first iteration starts at x0, inside the bounds already.
+    assert seen[0]["objective"] == hs71_objective(np.array([1.0, 5.0, 5.0, 1.0]))
+    assert seen[-1]["accepted"] in (True, False) and seen[-1]["trust_radius"] > 0
+    # A truthy return after the third iteration: its point, as a solve
+    # limited to three iterations leaves it.
+    stopped = solve_hs71(callback=lambda stats: stats["iteration"] == 3)
+    assert stopped.status == "interrupted" and not stopped.converged
+    assert stopped.iterations == 3
+    limited = solve_hs71(settings={"max_iterations": 3})
+    assert limited.status == "iteration_limit"
+    np.testing.assert_array_equal(stopped.x, limited.x)
+
+
+def test_a_callback_exception_stops_the_solve_and_is_raised():
+    def broken(stats):
+        raise ValueError(f"callback broke at iteration {stats['iteration']}")
+
+    with pytest.raises(ValueError, match="callback broke at iteration 1"):
+        solve_hs71(callback=broken)
+    with pytest.raises(TypeError, match="callback: need a callable, got int"):
+        solve_hs71(callback=3)

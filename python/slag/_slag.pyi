@@ -142,7 +142,9 @@ class SqpResult:
     x: FloatArray
     objective: float
     constraint_violation: float
-    status: Literal["converged", "infeasible", "iteration_limit", "stalled", "qp_failure"]
+    status: Literal[
+        "converged", "infeasible", "iteration_limit", "stalled", "qp_failure", "interrupted"
+    ]
     message: str
     converged: bool
     iterations: int
@@ -171,6 +173,7 @@ def minimize(
     bounds: tuple[ArrayLike, ArrayLike] | None = None,
     hessian: MatrixFn | None = None,
     settings: dict[str, Any] | None = None,
+    callback: Callable[[dict[str, Any]], bool | None] | None = None,
 ) -> SqpResult:
     """Minimises ``objective(x)`` subject to ``equalities(x) = 0``,
     ``inequalities(x) <= 0`` and ``lower <= x <= upper`` by slag's SQP solver
@@ -180,7 +183,12 @@ def minimize(
     ``gradient`` defaults to central finite differences, ``hessian`` to
     quasi-Newton; ``equalities``/``inequalities`` are ``(function, jacobian)``
     pairs (Jacobians dense, ``(rows, cols, values)`` triplets or scipy
-    sparse); ``settings`` holds ``SqpSettings`` fields.
+    sparse); ``settings`` holds ``SqpSettings`` fields. ``callback(dict)``
+    is called after each iteration with its statistics (``iteration``,
+    ``merit``, ``objective``, ``violation``, ``penalty``, ``trust_radius``,
+    ``step_norm``, ``ratio``, ``accepted``, ``second_order_correction``); a
+    truthy return stops the solve with status ``"interrupted"`` at the last
+    accepted point, an exception stops it and is raised.
 
     Raises ``ConfigError`` for bad settings or bounds, ``DimensionError`` for
     a callback output of the wrong shape, ``NonFiniteError`` for NaN in
@@ -311,7 +319,8 @@ def solve_dirtran(
     ``log_weights`` ``(k, T)``, ``confusion`` ``(T,)``, ``cost``,
     ``goal_error`` (``‖g(x)‖∞`` of the hypothesis's rolled-out final state
     when ``goal``, else 0: an information plan has no goal to miss),
-    ``status``, ``converged`` and ``iterations``.
+    ``status``, ``converged`` and ``iterations``. Ctrl-C raises
+    ``KeyboardInterrupt`` (checked after each SQP iteration).
     """
 def create_plan(
     model: Model,
@@ -344,7 +353,9 @@ def create_plan(
 
     Raises ``ConfigError`` for a bad setting, ``goal_radius``,
     ``goal_probability`` or ``seed``; ``DimensionError`` if ``known`` or the
-    belief does not fit the model; ``SolverError`` if no plan could be made.
+    belief does not fit the model; ``SolverError`` if no plan could be made;
+    ``KeyboardInterrupt`` on Ctrl-C (checked after each SQP iteration: a
+    long horizon can take minutes).
     """
 def run_controller(
     model: Model,

@@ -1,4 +1,4 @@
-//! Ctrl-C during long runs of Rust code (a trial, an experiment).
+//! Ctrl-C during long runs of Rust code (a trial, an experiment, a plan).
 //!
 //! Python runs its signal handlers on the main thread only, when that
 //! thread asks (`PyErr_CheckSignals`); a function that releases the GIL and
@@ -16,6 +16,14 @@ use std::time::Duration;
 use pyo3::prelude::*;
 
 use crate::errors::{PyResultOf, guarded};
+
+/// The exception a pending signal's handler raises (Ctrl-C's
+/// `KeyboardInterrupt`), if any: for work that runs on the calling (main)
+/// thread with the GIL released and can ask between steps (the planner's
+/// SQP iterations). Takes the GIL for the check.
+pub fn pending_signal() -> Option<PyErr> {
+    Python::attach(|py| py.check_signals().err())
+}
 
 /// How often the waiting thread checks for signals.
 pub const POLL: Duration = Duration::from_millis(50);

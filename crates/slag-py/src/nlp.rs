@@ -2,7 +2,11 @@
 
 use numpy::PyArray1;
 use pyo3::prelude::*;
-use slag_core::nlp::{NonlinearProgram, SparseMatrix, Sqp, SqpSettings, SqpSolution, SqpStatus};
+use std::ops::ControlFlow;
+
+use slag_core::nlp::{
+    IterationStats, NonlinearProgram, SparseMatrix, Sqp, SqpSettings, SqpSolution, SqpStatus,
+};
 use slag_core::{Error, Result};
 
 use crate::convert::{read_array, read_vector, settings_from, vector};
@@ -227,7 +231,8 @@ pub struct SqpResult {
     /// Largest constraint violation at `x`.
     constraint_violation: f64,
     /// Why the solver stopped: `"converged"`, `"infeasible"`,
-    /// `"iteration_limit"`, `"stalled"` or `"qp_failure"`.
+    /// `"iteration_limit"`, `"stalled"`, `"qp_failure"` or `"interrupted"`
+    /// (`minimize`'s `callback` asked to stop).
     status: String,
     /// The QP solver's message for `"qp_failure"`, else `""`.
     message: String,
@@ -309,6 +314,12 @@ fn rows_at(py: Python<'_>, f: &Py<PyAny>, x0: &[f64], what: &str) -> PyResult<us
 ///     hessian: `∇²f(x)` (positive semi-definite), else quasi-Newton.
 ///     settings: a dict of SQP settings, any subset of `default_settings("sqp")`'s
 ///         keys (`max_iterations`, ...; docs/settings.md says what each means).
+///     callback: called after each iteration with a dict of its statistics
+///         (`iteration`, 1-based; `merit`, `objective`, `violation`,
+///         `penalty`, `trust_radius` at the point it started from;
+///         `step_norm`, `ratio`, `accepted`, `second_order_correction`);
+///         a truthy return stops the solve with status `"interrupted"` at
+///         the last accepted point, an exception stops it and is raised.
 ///
 /// Returns:
 ///     SqpResult: the point, its objective, and why the solver stopped.
@@ -318,7 +329,7 @@ fn rows_at(py: Python<'_>, f: &Py<PyAny>, x0: &[f64], what: &str) -> PyResult<us
 ///     output has the wrong shape. NonFiniteError: NaN at the start or at
 ///     an accepted point. Any exception a callback raises, as itself.
 #[pyfunction]
-#[pyo3(signature = (objective, x0, *, gradient = None, equalities = None, inequalities = None, bounds = None, hessian = None, settings = None))]
+#[pyo3(signature = (objective, x0, *, gradient = None, equalities = None, inequalities = None, bounds = None, hessian = None, settings = None, callback = None))]
 #[allow(clippy::too_many_arguments)]
 pub fn minimize(
     py: Python<'_>,
@@ -330,7 +341,15 @@ pub fn minimize(
     bounds: Option<(Bound<'_, PyAny>, Bound<'_, PyAny>)>,
     hessian: Option<Py<PyAny>>,
     settings: Option<&Bound<'_, PyAny>>,
+    callback: Option<Py<PyAny>>,
 ) -> PyResultOf<SqpResult> {
+    if let Some(f) = callback.as_ref().filter(|f| !f.bind(py).is_callable()) {
+        return Err(pyo3::exceptions::PyTypeError::new_err(format!(
+            "callback: need a callable, got {}",
+            f.bind(py).get_type().name()?
+        ))
+        .into());
+    }
     let settings: SqpSettings = settings_from(settings, "SQP settings")?;
     let sqp = Sqp::new(settings)?;
     let x0 = read_vector(x0, "x0", None)?;
@@ -368,6 +387,48 @@ pub fn minimize(
         inequalities,
         hessian,
     };
-    let solution = without_gil(py, || Ok(sqp.solve(&program, &x0)?))?;
+    let solution = without_gil(py, || {
+        let Some(callback) = callback else {
+            return Ok(sqp.solve(&program, &x0)?);
+        };
+        let (mut iteration, mut raised) = (0, None);
+        let solution = sqp.solve_observed(&program, &x0, &mut |stats| {
+            iteration += 1;
+            match Python::attach(|py| show_iteration(py, &callback, iteration, stats)) {
+                Ok(false) => ControlFlow::Continue(()),
+                Ok(true) => ControlFlow::Break(()),
+                Err(error) => {
+                    raised = Some(error);
+                    ControlFlow::Break(())
+                }
+            }
+        })?;
+        match raised {
+            Some(error) => Err(error.into()),
+            None => Ok(solution),
+        }
+    })?;
     Ok(result(py, solution))
+}
+
+/// Calls `minimize`'s `callback` with iteration `iteration`'s statistics;
+/// whether it asked to stop.
+fn show_iteration(
+    py: Python<'_>,
+    callback: &Py<PyAny>,
+    iteration: usize,
+    stats: &IterationStats,
+) -> PyResult<bool> {
+    let d = pyo3::types::PyDict::new(py);
+    d.set_item("iteration", iteration)?;
+    d.set_item("merit", stats.merit)?;
+    d.set_item("objective", stats.objective)?;
+    d.set_item("violation", stats.violation)?;
+    d.set_item("penalty", stats.penalty)?;
+    d.set_item("trust_radius", stats.trust_radius)?;
+    d.set_item("step_norm", stats.step_norm)?;
+    d.set_item("ratio", stats.ratio)?;
+    d.set_item("accepted", stats.accepted)?;
+    d.set_item("second_order_correction", stats.second_order_correction)?;
+    callback.bind(py).call1((d,))?.is_truthy()
 }

@@ -1,6 +1,8 @@
 //! DirTran, `CreatePlan` and the re-planning controller on any model
 //! (Python-defined or the Rust step-edge domain).
 
+use std::ops::ControlFlow;
+
 use nalgebra::DVector;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -15,7 +17,7 @@ use slag_core::nlp::{SqpSettings, SqpStatus};
 use slag_core::planner::{
     Controller, ControllerSettings, DirTranRequest, DirTranSolution, Observer, Plan, PlanEnd,
     Planner, PlannerSettings, Transcription, UpdateEvent, WeightForm, check_plan_size,
-    solve_dirtran as core_solve,
+    solve_dirtran_observed,
 };
 
 use crate::beliefs::{HistogramBelief, ParticleBelief};
@@ -23,7 +25,8 @@ use crate::convert::{
     array, horizon_arg, read_matrix, read_vector, rows_array, seed_arg, settings_from, to_python,
     vector,
 };
-use crate::errors::{ConfigError, DimensionError, PyResultOf, without_gil};
+use crate::errors::{ConfigError, DimensionError, PyResultOf, SlagError, without_gil};
+use crate::interrupt::pending_signal;
 use crate::models::{AnyModel, PyWorld};
 use crate::nlp::status_name;
 
@@ -178,6 +181,9 @@ fn transcription_arg(name: &str) -> PyResultOf<Transcription> {
 ///     hypothesis's rolled-out final state when `goal`, else 0: an
 ///     information plan has no goal to miss), `status`, `converged`,
 ///     `iterations`.
+///
+/// Raises:
+///     KeyboardInterrupt: Ctrl-C (checked after each SQP iteration).
 #[pyfunction]
 #[pyo3(signature = (model, samples, *, horizon = 20, action_cost = 0.5, goal = true, initial_actions = None, transcription = "shooting", sqp = None, region_scale = None))]
 #[allow(clippy::too_many_arguments)]
@@ -224,7 +230,19 @@ pub fn solve_dirtran<'py>(
             sqp: &sqp,
             region_scale: region.as_deref(),
         };
-        Ok(SolveData::from(&core_solve(&request, &initial)?))
+        let mut signal = None;
+        let solution = solve_dirtran_observed(&request, &initial, &mut |_| {
+            signal = signal.take().or_else(pending_signal);
+            if signal.is_some() {
+                ControlFlow::Break(())
+            } else {
+                ControlFlow::Continue(())
+            }
+        })?;
+        match signal {
+            Some(error) => Err(error.into()),
+            None => Ok(SolveData::from(&solution)),
+        }
     })?;
     Ok(data.to_dict(py, m)?)
 }
@@ -288,8 +306,28 @@ where
         let planner = Planner::new(model, model, model, filter, settings)?;
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let samples = planner.draw_samples(belief, known, &mut rng)?;
-        let plan = planner.create_plan(belief, samples, None, radius, omega, true)?;
-        Ok(PlanData::from(&plan))
+        let mut signal = None;
+        let horizon = planner.settings().horizon;
+        let plan = planner.create_plan_until(
+            belief,
+            samples,
+            None,
+            radius,
+            omega,
+            true,
+            horizon,
+            &mut || {
+                signal = signal.take().or_else(pending_signal);
+                signal.is_some()
+            },
+        )?;
+        match (plan, signal) {
+            (_, Some(error)) => Err(error.into()),
+            (Some(plan), None) => Ok(PlanData::from(&plan)),
+            (None, None) => {
+                Err(SlagError::new_err("internal: a plan stopped without a signal").into())
+            }
+        }
     })
 }
 
@@ -325,7 +363,8 @@ where
 ///     ConfigError: a bad setting, `goal_radius`, `goal_probability` or
 ///     `seed`. DimensionError: `known` or the belief does not fit the model.
 ///     SolverError: no plan could be made. Any exception a model raises,
-///     as itself.
+///     as itself. KeyboardInterrupt: Ctrl-C (planning checks for it after
+///     each SQP iteration: a long horizon can take minutes).
 #[pyfunction]
 #[pyo3(signature = (model, belief, known, *, settings = None, seed = 0, goal_radius = 0.01, goal_probability = 0.5, static_world = true, filter = None, outliers = None))]
 #[allow(clippy::too_many_arguments)]
@@ -481,7 +520,7 @@ impl<B: Belief + crate::beliefs::ToPython> Observer<B> for Recorder {
     /// see the signal themselves; a Rust model's planning has none).
     fn interrupt_requested(&mut self) -> bool {
         if self.error.is_none()
-            && let Err(error) = Python::attach(|py| py.check_signals())
+            && let Some(error) = pending_signal()
         {
             self.error = Some(error);
             self.stop = true;

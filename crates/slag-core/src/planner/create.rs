@@ -341,7 +341,8 @@ where
             belief,
             samples,
             initial_actions,
-            (radius, omega),
+            radius,
+            omega,
             with_nominal,
             horizon,
             &mut || false,
@@ -349,16 +350,20 @@ where
         .ok_or_else(|| Error::invalid("create plan", "internal: interrupted without a stop"))
     }
 
-    /// [`Planner::create_plan_with_horizon`], asking `stop` before every
+    /// [`Planner::create_plan_with_horizon`], asking `stop` after every
     /// SQP iteration of its solves: `Ok(None)` once it says `true` (the
-    /// plan being made is abandoned).
+    /// plan being made is abandoned after that iteration). For Ctrl-C and
+    /// deadlines: a plan with a long horizon or many samples can take
+    /// minutes. The [`Controller`](crate::planner::Controller) asks its
+    /// observer's [`Observer::interrupt_requested`](crate::planner::Observer::interrupt_requested) here.
     #[allow(clippy::too_many_arguments)]
-    pub(crate) fn create_plan_until(
+    pub fn create_plan_until(
         &self,
         belief: &F::Belief,
         samples: Vec<DVector<f64>>,
         initial_actions: Option<&[DVector<f64>]>,
-        (radius, omega): (f64, f64),
+        radius: f64,
+        omega: f64,
         with_nominal: bool,
         horizon: usize,
         stop: &mut dyn FnMut() -> bool,
