@@ -241,6 +241,67 @@ fn replan_horizon_reads_from_its_table() -> Result<(), SimError> {
     Ok(())
 }
 
+/// A tagged table's keys belong to its variant: a misspelt key or one of
+/// another variant is an error naming it (serde let `policy = "fixed"`
+/// ignore them), and a patch that switches the variant does not inherit
+/// the old variant's values.
+#[test]
+fn tagged_tables_refuse_keys_of_other_variants_and_do_not_inherit_them() {
+    use slag_core::planner::{DivergenceTest, ReplanHorizon};
+    use slag_sim::trial::TrialConfig;
+    let horizon = |body: &str| {
+        TrialConfig::from_toml_str(&format!("[planner.controller.replan_horizon]\n{body}\n"))
+    };
+    for (body, key) in [
+        // (Keys are read in sorted order: `min_actions` is named first.)
+        ("polcy = \"shrinking\"\nmin_actions = 5", "unknown field"),
+        ("min_actions = 5", "min_actions"),
+        ("policy = \"fixed\"\nmin_actions = 5", "min_actions"),
+        ("bogus = 1", "bogus"),
+    ] {
+        let err = horizon(body)
+            .err()
+            .map(|e| e.to_string())
+            .unwrap_or_default();
+        assert!(err.contains(key), "{body:?}: {err:?}");
+    }
+    assert_eq!(
+        horizon("policy = \"fixed\"")
+            .unwrap()
+            .planner
+            .controller
+            .replan_horizon,
+        ReplanHorizon::Fixed
+    );
+    let divergence = |body: &str| {
+        TrialConfig::from_toml_str(&format!("[planner.controller.divergence]\n{body}\n"))
+            .map(|c| c.planner.controller.divergence)
+    };
+    let default = TrialConfig::default().planner.controller.divergence;
+    assert!(
+        matches!(default, DivergenceTest::HypothesisRatio { .. }),
+        "{default:?}"
+    );
+    // Switching the test needs its own threshold (the ratio's 0.8 is no
+    // KL divergence in nats).
+    let err = divergence("test = \"kl_divergence\"")
+        .err()
+        .map(|e| e.to_string());
+    assert!(
+        err.as_deref().is_some_and(|e| e.contains("threshold")),
+        "{err:?}"
+    );
+    assert_eq!(
+        divergence("test = \"kl_divergence\"\nthreshold = 2.0").unwrap(),
+        DivergenceTest::KlDivergence { threshold: 2.0 }
+    );
+    // The same test with a new threshold merges as any table does.
+    assert_eq!(
+        divergence("threshold = 0.5").unwrap(),
+        DivergenceTest::HypothesisRatio { threshold: 0.5 }
+    );
+}
+
 /// `table.key` accepts exactly `[0, 1)`: 1, a negative, NaN and ∞ are
 /// errors naming the dotted field; 0, a tiny and a middle value are not.
 fn assert_half_open_fraction(table: &str, key: &str) {

@@ -187,7 +187,12 @@ impl Default for DivergenceTest {
 
 /// How long a re-plan's horizon is.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(tag = "policy", rename_all = "snake_case", deny_unknown_fields)]
+#[serde(
+    tag = "policy",
+    rename_all = "snake_case",
+    deny_unknown_fields,
+    from = "ReplanHorizonFields"
+)]
 pub enum ReplanHorizon {
     /// Every plan has the planner's horizon `T` (the paper's Algorithm 1).
     #[default]
@@ -201,6 +206,27 @@ pub enum ReplanHorizon {
         /// The fewest actions of a shrunk plan (≥ 1).
         min_actions: usize,
     },
+}
+
+/// [`ReplanHorizon`] as read: serde lets a unit variant of an internally
+/// tagged enum ignore any other key (`min_actions` with `policy =
+/// "fixed"`, a misspelt key), so `Fixed` is read as an empty struct.
+#[derive(Deserialize)]
+#[serde(tag = "policy", rename_all = "snake_case", deny_unknown_fields)]
+enum ReplanHorizonFields {
+    Fixed {},
+    Shrinking { min_actions: usize },
+}
+
+impl From<ReplanHorizonFields> for ReplanHorizon {
+    fn from(fields: ReplanHorizonFields) -> Self {
+        match fields {
+            ReplanHorizonFields::Fixed {} => ReplanHorizon::Fixed,
+            ReplanHorizonFields::Shrinking { min_actions } => {
+                ReplanHorizon::Shrinking { min_actions }
+            }
+        }
+    }
 }
 
 impl ReplanHorizon {

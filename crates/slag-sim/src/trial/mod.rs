@@ -103,17 +103,33 @@ impl TrialConfig {
     }
 }
 
+/// The keys that name the variant of a tagged table (`divergence.test`,
+/// `replan_horizon.policy`): the other keys belong to the variant.
+const VARIANT_TAGS: [&str; 2] = ["test", "policy"];
+
 /// Deep-merges `patch` into `base`: tables merge key by key, anything else
-/// replaces.
+/// replaces; so does a table that switches its variant (another `test` or
+/// `policy`), whose old keys would belong to the old variant (a switch to
+/// `hypothesis_ratio` must then give its own `threshold`).
 fn merge(base: &mut toml::Table, patch: toml::Table) {
     for (key, value) in patch {
         match (base.get_mut(&key), value) {
+            (Some(toml::Value::Table(b)), toml::Value::Table(p)) if switches_variant(b, &p) => {
+                *b = p;
+            }
             (Some(toml::Value::Table(b)), toml::Value::Table(p)) => merge(b, p),
             (_, v) => {
                 base.insert(key, v);
             }
         }
     }
+}
+
+/// Whether `patch` names another variant than `base` (see [`VARIANT_TAGS`]).
+fn switches_variant(base: &toml::Table, patch: &toml::Table) -> bool {
+    VARIANT_TAGS
+        .iter()
+        .any(|tag| matches!((base.get(*tag), patch.get(*tag)), (Some(b), Some(p)) if b != p))
 }
 
 /// Random stream `s` of trial `seed`: a trial draws its scene from stream
