@@ -14,10 +14,13 @@ use std::process::ExitCode;
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
-use slag_sim::Contingency;
 use slag_sim::experiment::{ExperimentPlan, Progress, run_experiment, summarise};
 use slag_sim::report;
-use slag_sim::trial::{NoSink, TrialConfig, TrialSummary, run_trial_observed};
+use slag_sim::robot::FrontLine;
+use slag_sim::trial::{
+    PlanRecord, TrialConfig, TrialResult, TrialSink, TrialSummary, UpdateRecord, run_trial_observed,
+};
+use slag_sim::{Contingency, TrueScene};
 
 /// Belief-space planning for the two-box SLAG scenario.
 #[derive(Parser, Debug)]
@@ -38,13 +41,31 @@ enum Which {
     Both,
 }
 
+/// The contingency of one trial.
+#[derive(Clone, Copy, Debug, ValueEnum)]
+enum One {
+    /// Boxes usually separated by a visible gap.
+    Easy,
+    /// The occluder pressed against the target.
+    Hard,
+}
+
+impl From<One> for Contingency {
+    fn from(one: One) -> Self {
+        match one {
+            One::Easy => Contingency::Easy,
+            One::Hard => Contingency::Hard,
+        }
+    }
+}
+
 #[derive(Subcommand, Debug)]
 enum Command {
-    /// Run one trial and print a line per plan and a summary.
+    /// Run one trial, printing a line per plan as it ends and a summary.
     Trial {
         /// The contingency.
-        #[arg(long, default_value = "easy")]
-        contingency: Contingency,
+        #[arg(long, value_enum, default_value = "easy")]
+        contingency: One,
         /// The trial's seed (a whole number, 0 or more).
         #[arg(long, default_value_t = 0, value_parser = whole_number, allow_hyphen_values = true)]
         seed: u64,
@@ -73,7 +94,7 @@ enum Command {
     /// Figure 3(c, d) (figure3.svg, figure3.png) in DIR.
     Experiment {
         /// Trials per contingency (seeds 0..N, or from --first-seed).
-        #[arg(long, default_value_t = 12, value_parser = whole_number, allow_hyphen_values = true)]
+        #[arg(long, default_value_t = 12, value_parser = count, allow_hyphen_values = true)]
         trials: u64,
         /// The first seed: runs seeds S..S+N (0, the paper's experiment, by
         /// default; others measure a setting on seeds it was not tuned on).
@@ -83,8 +104,8 @@ enum Command {
         #[arg(long, value_enum, default_value = "both")]
         contingency: Which,
         /// Worker threads (default: the machine's cores).
-        #[arg(long)]
-        jobs: Option<usize>,
+        #[arg(long, value_parser = count, allow_hyphen_values = true)]
+        jobs: Option<u64>,
         /// The output directory (re-running with it skips finished trials; one of
         /// another configuration is an error).
         #[arg(long)]
@@ -100,12 +121,19 @@ enum Command {
     Config,
 }
 
-/// A seed or count: a whole number from 0 to `u64::MAX` (a count of 0 is
-/// refused by the experiment itself).
+/// A seed: a whole number from 0 to `u64::MAX`.
 fn whole_number(text: &str) -> Result<u64, String> {
     text.trim()
         .parse()
         .map_err(|_| format!("need a whole number from 0 to {}, got `{text}`", u64::MAX))
+}
+
+/// A count (trials, jobs): a whole number from 1.
+fn count(text: &str) -> Result<u64, String> {
+    match text.trim().parse::<u64>() {
+        Ok(n) if n >= 1 => Ok(n),
+        _ => Err(format!("need a whole number of at least 1, got `{text}`")),
+    }
 }
 
 /// Writes a line to standard output: an error, not a panic, when it cannot
@@ -118,8 +146,10 @@ macro_rules! say {
 }
 
 /// Checks before a trial runs that `path` (an output file of `flag`) can be
-/// written where it names: not a directory, in a directory that exists.
-fn check_output_path(flag: &str, path: &Path) -> Result<()> {
+/// written where it names: not a directory, in a directory that exists, a
+/// file that can be opened for writing (one that did not exist is removed
+/// again). Returns the path as it will be written, for comparison.
+fn check_output_path(flag: &str, path: &Path) -> Result<PathBuf> {
     if path.is_dir() {
         anyhow::bail!("{flag} {}: is a directory", path.display());
     }
@@ -133,6 +163,37 @@ fn check_output_path(flag: &str, path: &Path) -> Result<()> {
             path.display(),
             parent.display()
         );
+    }
+    let existed = path.exists();
+    std::fs::OpenOptions::new()
+        .append(true)
+        .create(true)
+        .open(path)
+        .with_context(|| format!("{flag} {}: cannot be written", path.display()))?;
+    if !existed {
+        // (It is written after the trial; a leftover empty file is harmless.)
+        let _ = std::fs::remove_file(path);
+    }
+    let name = path.file_name().unwrap_or_default();
+    Ok(std::fs::canonicalize(parent)
+        .unwrap_or_else(|_| parent.to_path_buf())
+        .join(name))
+}
+
+/// Checks every output of a trial (see [`check_output_path`]) and that no
+/// two name the same file (the later would overwrite the earlier).
+fn check_outputs(outputs: &[(&str, Option<&PathBuf>)]) -> Result<()> {
+    let mut seen: Vec<(&str, PathBuf)> = Vec::new();
+    for &(flag, path) in outputs {
+        let Some(path) = path else { continue };
+        let resolved = check_output_path(flag, path)?;
+        if let Some((other, _)) = seen.iter().find(|(_, p)| *p == resolved) {
+            anyhow::bail!(
+                "{other} and {flag} name the same file {}: give each output its own",
+                path.display()
+            );
+        }
+        seen.push((flag, resolved));
     }
     Ok(())
 }
@@ -231,6 +292,100 @@ fn progress_bar(total: u64) -> ProgressBar {
     bar
 }
 
+/// A plan's line: its hypothesis, cost, solve and how it ended.
+fn plan_line(p: &PlanRecord) -> String {
+    let h = &p.samples[0];
+    format!(
+        "plan {:2} after update {:3}: hypothesis s={:+.3} dx={:+.3} dy={:+.3} dθ={:+.3}, J = {:.3}, SQP {:?} in {} iterations, {} after {} steps",
+        p.index,
+        p.after_update,
+        h.get(2).copied().unwrap_or(f64::NAN),
+        h.get(3).copied().unwrap_or(f64::NAN),
+        h.get(4).copied().unwrap_or(f64::NAN),
+        h.get(5).copied().unwrap_or(f64::NAN),
+        p.cost,
+        p.status,
+        p.iterations,
+        p.end
+            .map_or("still running at the trial's end".to_string(), |e| format!(
+                "ended {e}"
+            )),
+        p.steps_executed
+    )
+}
+
+/// A trial's sink that prints each plan's line as the plan ends (and each
+/// re-localisation), passing everything on to the MCAP log if there is one.
+struct Printer<'a> {
+    log: Option<report::LiveLog<'a>>,
+    /// The last filter update seen.
+    update: usize,
+    /// Plans printed.
+    printed: usize,
+    /// The first line that could not be written.
+    error: Option<anyhow::Error>,
+}
+
+impl Printer<'_> {
+    fn print(&mut self, line: &str) {
+        if self.error.is_none()
+            && let Err(e) = writeln!(std::io::stdout(), "{line}")
+        {
+            self.error = Some(anyhow::Error::from(e).context("cannot write to standard output"));
+        }
+    }
+}
+
+impl TrialSink for Printer<'_> {
+    fn on_start(&mut self, scene: &TrueScene, line: &FrontLine) {
+        if let Some(log) = self.log.as_mut() {
+            log.on_start(scene, line);
+        }
+    }
+
+    fn on_update(&mut self, record: &UpdateRecord) {
+        self.update = record.update;
+        if let Some(log) = self.log.as_mut() {
+            log.on_update(record);
+        }
+    }
+
+    fn on_plan(&mut self, record: &PlanRecord) {
+        self.print(&plan_line(record));
+        self.printed += 1;
+        if let Some(log) = self.log.as_mut() {
+            log.on_plan(record);
+        }
+    }
+
+    fn on_relocalise(&mut self, line: &FrontLine) {
+        self.print(&format!(
+            "re-localised after update {:3}: the target left its line; its face refitted at ({:+.3}, {:+.3}) m, {:+.3} rad",
+            self.update, line.origin.x, line.origin.y, line.angle_rad
+        ));
+        if let Some(log) = self.log.as_mut() {
+            log.on_relocalise(line);
+        }
+    }
+}
+
+/// Draws the trial into `path` (PNG if `png`, else SVG).
+fn write_trial_figure(
+    config: &TrialConfig,
+    result: &TrialResult,
+    path: &Path,
+    png: bool,
+) -> Result<()> {
+    let svg = report::trial_figure_svg(config, result)?;
+    if png {
+        let bytes = report::svg_to_png(&svg, 2.0, path)?;
+        std::fs::write(path, bytes).with_context(|| format!("cannot write {}", path.display()))?;
+    } else {
+        report::write_svg_png(&svg, path, None)?;
+    }
+    Ok(())
+}
+
 fn run(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Trial {
@@ -244,74 +399,59 @@ fn run(cli: Cli) -> Result<()> {
         } => {
             let config = load(config.as_ref(), no_push)?;
             // Output paths are checked before the trial runs, not after.
-            if let Some(path) = &json {
-                check_output_path("--json", path)?;
+            let figure_png = figure.as_deref().map(figure_is_png).transpose()?;
+            check_outputs(&[
+                ("--json", json.as_ref()),
+                ("--log", log.as_ref()),
+                ("--figure", figure.as_ref()),
+            ])?;
+            let mut printer = Printer {
+                log: log
+                    .as_ref()
+                    .map(|path| report::LiveLog::create(path, &config))
+                    .transpose()?,
+                update: 0,
+                printed: 0,
+                error: None,
+            };
+            let result = run_trial_observed(&config, contingency.into(), seed, &mut printer)?;
+            if let Some(e) = printer.error.take() {
+                return Err(e);
             }
-            let figure_png = match &figure {
-                Some(path) => {
-                    check_output_path("--figure", path)?;
-                    figure_is_png(path)?
-                }
-                None => false,
-            };
-            let mut live = log
-                .as_ref()
-                .map(|path| report::LiveLog::create(path, &config))
-                .transpose()?;
-            let result = match live.as_mut() {
-                Some(sink) => run_trial_observed(&config, contingency, seed, sink)?,
-                None => run_trial_observed(&config, contingency, seed, &mut NoSink)?,
-            };
-            let mut relocalisations = result.relocalisations.iter().peekable();
-            for p in &result.plans {
-                while let Some(r) = relocalisations.next_if(|r| r.after_update <= p.after_update) {
-                    say!(
-                        "re-localised after update {:3}: the target left its line; its face refitted at ({:+.3}, {:+.3}) m, {:+.3} rad",
-                        r.after_update,
-                        r.line.origin.x,
-                        r.line.origin.y,
-                        r.line.angle_rad
-                    );
-                }
-                let h = &p.samples[0];
-                say!(
-                    "plan {:2} after update {:3}: hypothesis s={:+.3} dx={:+.3} dy={:+.3} dθ={:+.3}, J = {:.3}, SQP {:?} in {} iterations, {} after {} steps",
-                    p.index,
-                    p.after_update,
-                    h[2],
-                    h[3],
-                    h[4],
-                    h[5],
-                    p.cost,
-                    p.status,
-                    p.iterations,
-                    p.end
-                        .map_or("still running at the trial's end".to_string(), |e| format!(
-                            "ended {e}"
-                        )),
-                    p.steps_executed
-                );
+            // (Plans the trial ended inside were not streamed.)
+            for p in result.plans.iter().skip(printer.printed) {
+                say!("{}", plan_line(p));
             }
             say!("{}", summary_line(&result.summary));
-            if let Some(path) = json {
-                let text = serde_json::to_string(&result)?;
-                std::fs::write(&path, text)
-                    .with_context(|| format!("cannot write {}", path.display()))?;
-            }
-            if let (Some(path), Some(live)) = (log, live) {
-                live.finish(&result.summary)?;
-                say!("log: {}", path.display());
-            }
-            if let Some(path) = figure {
-                let svg = report::trial_figure_svg(&config, &result)?;
-                if figure_png {
-                    let png = report::svg_to_png(&svg, 2.0, &path)?;
-                    std::fs::write(&path, png)
-                        .with_context(|| format!("cannot write {}", path.display()))?;
-                } else {
-                    report::write_svg_png(&svg, &path, None)?;
+            // Every output is attempted; the failures are reported together.
+            let mut failures: Vec<anyhow::Error> = Vec::new();
+            if let Some(path) = &json {
+                let written = serde_json::to_string(&result)
+                    .map_err(anyhow::Error::from)
+                    .and_then(|text| {
+                        std::fs::write(path, text)
+                            .with_context(|| format!("cannot write {}", path.display()))
+                    });
+                match written {
+                    Ok(()) => say!("json: {}", path.display()),
+                    Err(e) => failures.push(e),
                 }
-                say!("figure: {}", path.display());
+            }
+            if let (Some(path), Some(live)) = (&log, printer.log) {
+                match live.finish(&result.summary) {
+                    Ok(()) => say!("log: {}", path.display()),
+                    Err(e) => failures.push(e.into()),
+                }
+            }
+            if let (Some(path), Some(png)) = (&figure, figure_png) {
+                match write_trial_figure(&config, &result, path, png) {
+                    Ok(()) => say!("figure: {}", path.display()),
+                    Err(e) => failures.push(e),
+                }
+            }
+            if !failures.is_empty() {
+                let all: Vec<String> = failures.iter().map(|e| format!("{e:#}")).collect();
+                anyhow::bail!("{}", all.join("; "));
             }
         }
         Command::Experiment {
@@ -329,8 +469,10 @@ fn run(cli: Cli) -> Result<()> {
                 Which::Hard => vec![Contingency::Hard],
                 Which::Both => vec![Contingency::Easy, Contingency::Hard],
             };
-            let jobs =
-                jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+            let jobs = match jobs {
+                Some(n) => usize::try_from(n).unwrap_or(usize::MAX),
+                None => std::thread::available_parallelism().map_or(1, |n| n.get()),
+            };
             let started = std::time::Instant::now();
             let plan = ExperimentPlan {
                 config: config.clone(),

@@ -45,16 +45,30 @@ fn bad_arguments_fail_with_a_message() {
 fn seeds_and_counts_must_be_whole_numbers() {
     let dir = std::env::temp_dir().join(format!("slag-cli-counts-{}", std::process::id()));
     let out_dir = dir.to_str().unwrap();
-    let cases: [(&[&str], &str); 5] = [
+    let cases: [(&[&str], &str); 8] = [
         (&["trial", "--seed", "-1"], "need a whole number from 0"),
         (&["trial", "--seed=1.5"], "need a whole number from 0"),
         (
             &["experiment", "--trials", "0", "--out", out_dir],
-            "need at least 1 per contingency, got 0",
+            "need a whole number of at least 1, got `0`",
         ),
         (
             &["experiment", "--trials", "-2", "--out", out_dir],
-            "need a whole number from 0",
+            "need a whole number of at least 1",
+        ),
+        (
+            &["experiment", "--jobs", "-1", "--out", out_dir],
+            "need a whole number of at least 1",
+        ),
+        (
+            &["experiment", "--jobs", "0", "--out", out_dir],
+            "need a whole number of at least 1",
+        ),
+        // The same values, and the same message, for a trial as for an
+        // experiment.
+        (
+            &["trial", "--contingency", "HARD"],
+            "[possible values: easy, hard]",
         ),
         (
             &["experiment", "--first-seed", "-3", "--out", out_dir],
@@ -118,6 +132,12 @@ fn unwritable_output_paths_are_refused_before_the_trial() {
         (
             vec!["--figure", missing.to_str().unwrap()],
             "does not exist",
+        ),
+        (vec!["--figure", "/proc/slag-x.svg"], "cannot be written"),
+        // Two outputs in one file: the later would overwrite the earlier.
+        (
+            vec!["--log", "same.svg", "--figure", "./same.svg"],
+            "--log and --figure name the same file",
         ),
     ];
     for (extra, message) in cases {
