@@ -14,7 +14,7 @@ use std::process::ExitCode;
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
-use slag_sim::experiment::{ExperimentPlan, Progress, run_experiment, summarise};
+use slag_sim::experiment::{ExperimentPlan, PUSHING_DISABLED, Progress, run_experiment, summarise};
 use slag_sim::report;
 use slag_sim::robot::FrontLine;
 use slag_sim::trial::{
@@ -488,6 +488,9 @@ fn run(cli: Cli) -> Result<()> {
             let all = outcome?;
             let summary = summarise(&config, &all, &out)?;
             report::write_experiment_figure(&out, &all)?;
+            if !config.planner.model.pushing {
+                say!("{PUSHING_DISABLED}");
+            }
             for (name, c) in &summary.contingencies {
                 say!("{}", c.line(name));
             }

@@ -44,8 +44,14 @@ impl PaperClaim {
 }
 
 /// The paper's claims, checked against `contingencies` (by name, `"easy"`
-/// and `"hard"`, as in [`super::ExperimentSummary`]).
-pub fn paper_claims(contingencies: &BTreeMap<String, ContingencySummary>) -> Vec<PaperClaim> {
+/// and `"hard"`, as in [`super::ExperimentSummary`]), run with the planner
+/// allowed to push or not (`planner.model.pushing`): without, the claim
+/// that pushing makes hard trials succeed is not tested (the trials'
+/// contacts with the occluder are bumps, not planned pushes).
+pub fn paper_claims(
+    contingencies: &BTreeMap<String, ContingencySummary>,
+    pushing: bool,
+) -> Vec<PaperClaim> {
     let trials = |name: &str| -> &[TrialSummary] {
         contingencies
             .get(name)
@@ -65,9 +71,20 @@ pub fn paper_claims(contingencies: &BTreeMap<String, ContingencySummary>) -> Vec
             contingencies.get("hard"),
             |m| (100.0..=200.0).contains(&m),
         ),
-        successes_pushed(hard),
+        if pushing {
+            successes_pushed(hard)
+        } else {
+            PaperClaim {
+                claim: PUSHING_CLAIM.into(),
+                holds: None,
+                detail: "pushing disabled (planner.model.pushing = false): compare with a run that pushes".into(),
+            }
+        },
     ]
 }
+
+/// The claim that pushing is what makes hard trials succeed.
+const PUSHING_CLAIM: &str = "hard trials succeed by pushing (every successful one pushed)";
 
 fn not_tested(claim: &str) -> PaperClaim {
     PaperClaim {
@@ -129,7 +146,7 @@ fn median_updates(
 }
 
 fn successes_pushed(hard: &[TrialSummary]) -> PaperClaim {
-    let claim = "hard trials succeed by pushing (every successful one pushed)";
+    let claim = PUSHING_CLAIM;
     if hard.is_empty() {
         return not_tested(claim);
     }
@@ -211,7 +228,7 @@ mod tests {
                 .collect(),
             (0..12).map(|s| trial(Hard, s, 1.0, 150, 1)).collect(),
         );
-        let claims = paper_claims(&paper);
+        let claims = paper_claims(&paper, true);
         assert_eq!(claims.len(), 5);
         assert!(claims.iter().all(|c| c.holds == Some(true)), "{claims:#?}");
         assert_eq!(claims[0].detail, "12 of 12");
@@ -222,7 +239,7 @@ mod tests {
         hard[8] = trial(Hard, 8, 9.28, 156, 1);
         hard[10] = trial(Hard, 10, 0.7, 221, 0);
         let ours = experiment((0..12).map(|s| trial(Easy, s, 0.5, 96, 0)).collect(), hard);
-        let claims = paper_claims(&ours);
+        let claims = paper_claims(&ours, true);
         let holds: Vec<_> = claims.iter().map(|c| c.holds).collect();
         assert_eq!(
             holds,
@@ -248,10 +265,13 @@ mod tests {
     fn boundaries_and_missing_contingencies() {
         use Contingency::{Easy, Hard};
         let at = |easy_updates: usize, hard_updates: usize| {
-            paper_claims(&experiment(
-                vec![trial(Easy, 0, 0.5, easy_updates, 0)],
-                vec![trial(Hard, 0, 0.5, hard_updates, 1)],
-            ))
+            paper_claims(
+                &experiment(
+                    vec![trial(Easy, 0, 0.5, easy_updates, 0)],
+                    vec![trial(Hard, 0, 0.5, hard_updates, 1)],
+                ),
+                true,
+            )
         };
         assert_eq!(at(99, 100)[2].holds, Some(true));
         assert_eq!(at(100, 200)[2].holds, Some(false));
@@ -259,12 +279,33 @@ mod tests {
         assert_eq!(at(99, 99)[3].holds, Some(false));
         assert_eq!(at(99, 201)[3].holds, Some(false));
 
-        let easy_only = paper_claims(&experiment(vec![trial(Easy, 0, 0.5, 90, 0)], vec![]));
+        let easy_only = paper_claims(&experiment(vec![trial(Easy, 0, 0.5, 90, 0)], vec![]), true);
         let holds: Vec<_> = easy_only.iter().map(|c| c.holds).collect();
         assert_eq!(holds, [Some(true), None, Some(true), None, None]);
         assert!(easy_only[1].line().starts_with("– every hard trial"));
 
-        let none_succeed = paper_claims(&experiment(vec![], vec![trial(Hard, 0, 5.0, 150, 1)]));
+        let none_succeed =
+            paper_claims(&experiment(vec![], vec![trial(Hard, 0, 5.0, 150, 1)]), true);
         assert_eq!(none_succeed[4].holds, Some(false));
+    }
+
+    /// With pushing disabled (the ablation) the pushing claim is not
+    /// tested: the trials' contacts are bumps, not the planner's pushes.
+    #[test]
+    fn the_pushing_claim_is_not_tested_without_pushing() {
+        use Contingency::Hard;
+        let hard = vec![trial(Hard, 0, 0.5, 150, 2), trial(Hard, 1, 0.5, 150, 1)];
+        let with = paper_claims(&experiment(vec![], hard.clone()), true);
+        assert_eq!(with[4].holds, Some(true));
+        let without = paper_claims(&experiment(vec![], hard), false);
+        assert_eq!(without[4].holds, None);
+        assert!(
+            without[4]
+                .line()
+                .starts_with("– hard trials succeed by pushing")
+        );
+        assert!(without[4].detail.contains("pushing disabled"));
+        // The others are checked as before.
+        assert_eq!(without[1].holds, with[1].holds);
     }
 }

@@ -22,7 +22,9 @@ pub mod config_record;
 mod summary;
 
 pub use claims::{PaperClaim, paper_claims};
-pub use summary::{ContingencySummary, ExperimentSummary, summarise, wilson_interval};
+pub use summary::{
+    ContingencySummary, ExperimentSummary, PUSHING_DISABLED, summarise, wilson_interval,
+};
 
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;

@@ -117,6 +117,9 @@ impl ContingencySummary {
     }
 }
 
+/// What an experiment's summary says when its planner could not push.
+pub const PUSHING_DISABLED: &str = "Pushing disabled (`planner.model.pushing = false`, the ablation): \"pushes\" count the paddle's contacts with the occluder, which the planner did not plan.";
+
 /// Aggregates `trials` and writes `summary.json`, `trials.csv` and
 /// `summary.md` into `dir`.
 pub fn summarise(
@@ -136,7 +139,7 @@ pub fn summarise(
         .collect();
     let summary = ExperimentSummary {
         config: config.clone(),
-        paper_claims: paper_claims(&contingencies),
+        paper_claims: paper_claims(&contingencies, config.planner.model.pushing),
         contingencies,
     };
     write_json_atomic(&dir.join("summary.json"), &summary)?;
@@ -147,7 +150,12 @@ pub fn summarise(
     let mut csv = String::from(
         "contingency,seed,success,final_error_m,filter_updates,replans,pushes,termination,wall_s,filtering_s,planning_s,physics_s,target_moved_m,target_turned_rad,relocalisations\n",
     );
-    let mut md = String::from(
+    let mut md = String::new();
+    if !config.planner.model.pushing {
+        md.push_str(PUSHING_DISABLED);
+        md.push_str("\n\n");
+    }
+    md.push_str(
         "| contingency | seed | success | final error (cm) | filter updates | pushes | re-plans | time (s) |\n|---|---|---|---|---|---|---|---|\n",
     );
     for t in trials {
