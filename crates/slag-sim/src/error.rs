@@ -45,6 +45,16 @@ pub enum SimError {
         /// What is impossible about it.
         reason: String,
     },
+    /// The robot's scan shows no face of the target to fit (its RANSAC
+    /// found no line of enough contiguous hits facing the laser): a
+    /// configuration whose laser gives a face too few hits
+    /// (`laser.num_rays`, `fov_rad`, `max_range_m`) or asks for too many
+    /// (`filter.ransac.min_inliers`), or a scene the laser does not reach.
+    #[error("the scan shows no front face to fit: {reason}")]
+    NoFrontFace {
+        /// What the fit found, and the settings that decide it.
+        reason: String,
+    },
     /// A command given to the world is unusable (NaN or infinite).
     #[error("invalid command: {reason}")]
     InvalidCommand {

@@ -191,8 +191,9 @@ fn a_scan_without_a_face_is_an_error() {
     let laser = Laser::new(&config.laser).unwrap();
     let scan = laser.noiseless_against(&Point2::new(0.0, -0.1), &[]);
     match fit_front_line(&scan, &Point2::new(0.0, -0.1), &config) {
-        Err(SimError::InvalidScene { reason }) => {
-            assert!(reason.contains("front face"), "{reason}")
+        Err(SimError::NoFrontFace { reason }) => {
+            assert!(reason.contains("min_inliers"), "{reason}");
+            assert!(reason.contains("0 of its 60 rays hit"), "{reason}");
         }
         other => panic!("expected an error, got {other:?}"),
     }

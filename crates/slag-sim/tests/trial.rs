@@ -709,8 +709,8 @@ fn a_trial_at_the_update_limit_ends_at_its_last_update() {
 }
 
 /// An experiment's failed trial says which trial it was (the error alone,
-/// "RANSAC found no front face", named no seed), and is still the error
-/// its trial met underneath.
+/// "no front face to fit", names no seed), and is still the error its
+/// trial met underneath.
 #[test]
 fn an_experiments_failed_trial_names_its_seed() {
     let dir = std::env::temp_dir().join(format!("slag-exp-fail-{}", std::process::id()));
@@ -729,7 +729,7 @@ fn an_experiments_failed_trial_names_its_seed() {
     let err = run_experiment(&plan, &Count::default()).unwrap_err();
     assert!(err.to_string().starts_with("hard seed 7: "), "{err}");
     assert!(
-        matches!(err.innermost(), SimError::InvalidScene { .. }),
+        matches!(err.innermost(), SimError::NoFrontFace { .. }),
         "{err:?}"
     );
     let _ = std::fs::remove_dir_all(&dir);

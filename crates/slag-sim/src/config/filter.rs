@@ -680,6 +680,15 @@ impl FilterConfig {
                 format!("a line needs at least 2 points, got {}", ransac.min_inliers),
             ));
         }
+        if ransac.min_inliers > scenario.laser.num_rays {
+            return Err(SimError::invalid_config(
+                "filter.ransac.min_inliers",
+                format!(
+                    "the fit of the target's face needs {} hits, but the laser has {} rays (laser.num_rays): no scan could be fitted",
+                    ransac.min_inliers, scenario.laser.num_rays
+                ),
+            ));
+        }
         check_count("filter.ransac.max_lines", ransac.max_lines)?;
         check_count_at_most(
             "filter.ransac.initial_scans",
@@ -808,6 +817,8 @@ mod tests {
             ("filter.ransac.min_inliers", |c| {
                 c.filter.ransac.min_inliers = 1
             }),
+            // More hits asked for than the laser has rays.
+            ("filter.ransac.min_inliers", |c| c.laser.num_rays = 7),
         ];
         assert_eq!(base.filter.validate(&base), Ok(()));
         for (field, edit) in cases {

@@ -392,7 +392,7 @@ const DOCS: &[(&str, &str)] = &[
     ),
     (
         "planner.controller.max_updates",
-        "Stop after this many filter updates (≥ 1). Box planner default: 600 (choice, measured: of the 38 hard trials of seeds 0–431 that reached 400 updates, the default until 2026-12-21, 17 succeed by 600, after 416–576 updates, and one more by 1000; see docs/measurements.md).",
+        "Stop after this many filter updates made while planning and acting (≥ 1); a trial's `filter_updates` also counts the update with its first scan, made before, so a trial stopped by this limit reports one more. Box planner default: 600 (choice, measured: of the 38 hard trials of seeds 0–431 that reached 400 updates, the default until 2026-12-21, 17 succeed by 600, after 416–576 updates, and one more by 1000; see docs/measurements.md).",
     ),
     (
         "planner.controller.max_plans",

@@ -86,7 +86,7 @@ pub struct FrontFaceFit {
 
 /// Fits the target's front-face line on `scan`, taken from `laser_origin`
 /// (see the module documentation for the rule that picks the target's
-/// face). Errors ([`SimError::InvalidScene`]) when no admissible face has
+/// face). Errors ([`SimError::NoFrontFace`]) when no admissible face has
 /// `filter.ransac.min_inliers` supporting rays.
 pub fn fit_front_face(
     scan: &Scan,
@@ -121,10 +121,12 @@ pub fn fit_front_face(
         .min_by(|a, b| a.mean_ray(&points).total_cmp(&b.mean_ray(&points)));
     match target {
         Some(face) => Ok(face.into_fit(&points, config)),
-        None => Err(SimError::InvalidScene {
+        None => Err(SimError::NoFrontFace {
             reason: format!(
-                "RANSAC found no front face with at least {} contiguous hits in the scan",
-                ransac.min_inliers
+                "RANSAC found no line of at least {} contiguous hits facing the laser ({} of its {} rays hit something; see scenario.filter.ransac.min_inliers and scenario.laser's num_rays, fov_rad and max_range_m)",
+                ransac.min_inliers,
+                points.len(),
+                scan.ranges.len()
             ),
         }),
     }
@@ -162,7 +164,7 @@ pub fn refit_front_face(
     };
     refine(&points, &all, seed, ransac)
         .map(|face| face.into_fit(&points, config))
-        .ok_or_else(|| SimError::InvalidScene {
+        .ok_or_else(|| SimError::NoFrontFace {
             reason: format!(
                 "fewer than {} contiguous hits lie near the previous front face",
                 ransac.min_inliers
