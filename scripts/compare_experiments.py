@@ -9,8 +9,9 @@ the median number of filter updates.
 
     scripts/compare_experiments.py BASE_DIR OTHER_DIR [--contingency hard]
 
-Prints one line per contingency both directories hold; exits with 2 if they
-share no seed of any.
+Prints which directory is which, then one line per contingency both
+directories hold (OTHER's numbers first); exits with 2 if they share no seed
+of any.
 """
 
 import argparse
@@ -83,6 +84,7 @@ def main() -> int:
         print(f"compare_experiments: cannot read a summary.json: {e}", file=sys.stderr)
         return 2
     names = [n for n in base if n in other and args.contingency in (None, n)]
+    print(f"{args.other} (first) against {args.base} (second); won and lost are {args.other}'s:")
     printed = 0
     for name in names:
         c = compare(base[name], other[name])

@@ -44,7 +44,9 @@ def test_compares_on_the_shared_seeds(tmp_path):
     # Seeds 1-3: other 2 / 3 against 1 / 3 (won 1 and 3, lost 2); one
     # failure of 10 cm or more each (base seed 1, other seed 2); medians of
     # 150, 250, 90 and 300, 200, 50.
-    assert out.stdout.strip() == (
+    header, result = out.stdout.strip().split("\n")
+    assert header == f"{other} (first) against {base} (second); won and lost are {other}'s:"
+    assert result == (
         "hard seeds 1-3 (3): 2 / 3 against 1 / 3; won 2, lost 1 (sign test p = 1.000); "
         "failures >= 10 cm 1 against 1; median updates 150 against 200"
     )

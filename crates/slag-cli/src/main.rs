@@ -261,9 +261,12 @@ fn summary_line(s: &TrialSummary) -> String {
 /// A progress bar on stderr with each finished trial's line printed above
 /// it (the bar is hidden while a line is printed, so lines never mix with
 /// it; without a terminal only the lines appear).
-struct Bar(ProgressBar);
+struct Bar(ProgressBar, std::sync::atomic::AtomicUsize);
 impl Progress for Bar {
     fn trial_done(&self, summary: &TrialSummary, cached: bool) {
+        if cached {
+            self.1.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        }
         let tag = if cached { " (finished earlier)" } else { "" };
         // (A progress line that cannot be written is dropped.)
         self.0.suspend(|| {
@@ -483,8 +486,10 @@ fn run(cli: Cli) -> Result<()> {
                 out: out.clone(),
             };
             let bar = progress_bar((plan.contingencies.len() as u64).saturating_mul(trials));
-            let outcome = run_experiment(&plan, &Bar(bar.clone()));
+            let progress = Bar(bar.clone(), Default::default());
+            let outcome = run_experiment(&plan, &progress);
             bar.finish_and_clear();
+            let earlier = progress.1.into_inner();
             let all = outcome?;
             let summary = summarise(&config, &all, &out)?;
             report::write_experiment_figure(&out, &all)?;
@@ -498,8 +503,15 @@ fn run(cli: Cli) -> Result<()> {
             for claim in &summary.paper_claims {
                 say!("  {}", claim.line());
             }
+            let earlier = match earlier {
+                0 => String::new(),
+                n => format!(
+                    " ({n} finished earlier, {} run now)",
+                    all.len().saturating_sub(n)
+                ),
+            };
             say!(
-                "{} trials in {:.1} s; results and figure3.svg/png in {}",
+                "{} trials{earlier} in {:.1} s; results and figure3.svg/png in {}",
                 all.len(),
                 started.elapsed().as_secs_f64(),
                 out.display()

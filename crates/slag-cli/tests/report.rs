@@ -334,6 +334,53 @@ fn an_experiment_draws_figure_3_and_keeps_its_lines_apart() {
         stdout.contains("every hard trial ends within 2 cm"),
         "{stdout}"
     );
+    // Run again, it finds every trial finished, and says so.
+    let again = slag(&[
+        "experiment",
+        "--trials",
+        "2",
+        "--contingency",
+        "both",
+        "--config",
+        s(&config),
+        "--out",
+        s(&out_dir),
+    ]);
+    let stdout = String::from_utf8_lossy(&again.stdout);
+    assert!(
+        stdout.contains("4 trials (4 finished earlier, 0 run now)"),
+        "{stdout}"
+    );
+    // Its config.toml re-runs one of its trials: the same summary.
+    let json = dir.join("hard-1.json");
+    let rerun = slag(&[
+        "trial",
+        "--contingency",
+        "hard",
+        "--seed",
+        "1",
+        "--config",
+        s(&out_dir.join("config.toml")),
+        "--json",
+        s(&json),
+    ]);
+    assert!(
+        rerun.status.success(),
+        "{}",
+        String::from_utf8_lossy(&rerun.stderr)
+    );
+    let again: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let kept: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(out_dir.join("trials").join("hard-1.json")).unwrap(),
+    )
+    .unwrap();
+    let without_wall = |v: &serde_json::Value| {
+        let mut v = v.clone();
+        v.as_object_mut().map(|o| o.remove("wall"));
+        v
+    };
+    assert_eq!(without_wall(&again["summary"]), without_wall(&kept));
     let _ = std::fs::remove_dir_all(&dir);
 }
 

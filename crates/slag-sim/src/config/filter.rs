@@ -444,7 +444,10 @@ pub struct FilterConfig {
     pub grid: FilterGridConfig,
     /// The beam likelihood.
     pub beam: BeamConfig,
-    /// Box width the push model and the expected scan assume (m). Default:
+    /// Box width the push model and the expected scan assume (m): how far
+    /// along the face from the corner a push still moves the box, how deep
+    /// a side push reaches, and (with `push_turns`) the turn radius; most
+    /// pushes land near the corner, where it makes no difference. Default:
     /// unset, meaning the middle of `geometry.box_width_m` (0.185 m).
     pub nominal_width_m: Option<f64>,
     /// Box depth the expected scan assumes (m). Default: unset, meaning the

@@ -11,7 +11,8 @@
 //! * `summary.json`, `trials.csv`, `summary.md`: written by [`summarise`],
 //!   with the paper's claims checked against the trials ([`paper_claims`]);
 //! * `config.json`: the configuration (see [`config_record`]), which a
-//!   re-run must match.
+//!   re-run must match; `config.toml`: the same as a TOML configuration,
+//!   to re-run one trial (`slag trial --config DIR/config.toml --seed S`).
 //!
 //! Results are independent of the number of worker threads: each trial is
 //! a pure function of its configuration and seed, and the summary orders
@@ -271,6 +272,15 @@ pub fn run_experiment(
     })?;
     check_same_config(&config_path, &record)?;
     write_json_atomic(&config_path, &record)?;
+    // The same configuration as `--config` (and `Config.from_toml`) read
+    // it, to re-run one of the trials: `slag trial --config DIR/config.toml
+    // --seed S`.
+    let toml_path = plan.out.join("config.toml");
+    let toml = plan.config.to_toml_string()?;
+    std::fs::write(&toml_path, toml).map_err(|e| SimError::Io {
+        path: toml_path.display().to_string(),
+        reason: e.to_string(),
+    })?;
     let work: Vec<(Contingency, u64)> = plan
         .contingencies
         .iter()

@@ -176,7 +176,7 @@ const DOCS: &[(&str, &str)] = &[
     ("scenario.filter.beam", "The beam likelihood."),
     (
         "scenario.filter.nominal_width_m",
-        "Box width the push model and the expected scan assume (m). Default: unset, meaning the middle of `geometry.box_width_m` (0.185 m).",
+        "Box width the push model and the expected scan assume (m): how far along the face from the corner a push still moves the box, how deep a side push reaches, and (with `push_turns`) the turn radius; most pushes land near the corner, where it makes no difference (hard seed 0 runs the same trial with 0.12 and 0.5). Default: unset, meaning the middle of `geometry.box_width_m` (0.185 m).",
     ),
     (
         "scenario.filter.nominal_depth_m",
