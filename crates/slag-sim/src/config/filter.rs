@@ -589,9 +589,10 @@ impl FilterConfig {
             return Err(SimError::invalid_config(
                 "filter.beam.hit_sigma_m",
                 format!(
-                    "unset, it is laser.noise_sigma_m ({sigma:e} m), and the filter needs a hit σ of at \
-                     least {MIN_HIT_SIGMA_M:e} m: set filter.beam.hit_sigma_m (for a noise-free \
-                     laser, say)"
+                    "unset, it is laser.noise_sigma_m ({} m), and the filter needs a hit σ of at \
+                     least {} m: set it (for a noise-free laser, say)",
+                    super::number(sigma),
+                    super::number(MIN_HIT_SIGMA_M)
                 ),
             ));
         }

@@ -157,7 +157,12 @@ pub(crate) fn check_within(
     } else {
         Err(SimError::invalid_config(
             field,
-            format!("must lie in [{lo:e}, {hi:e}] ({why}), got {value:e}"),
+            format!(
+                "must lie in [{}, {}] ({why}), got {}",
+                super::number(lo),
+                super::number(hi),
+                super::number(value)
+            ),
         ))
     }
 }

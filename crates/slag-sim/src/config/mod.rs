@@ -129,6 +129,16 @@ pub(crate) fn toml_text<T: Serialize>(value: &T) -> Result<String, SimError> {
     Ok(out)
 }
 
+/// A number for a message: as written (`0`, `10`, `0.05`) between 1e-3
+/// and 1e6, in exponent form (`1e-10`, `2.5e7`) beyond.
+pub(crate) fn number(x: f64) -> String {
+    if x == 0.0 || !x.is_finite() || (1e-3..1e6).contains(&x.abs()) {
+        format!("{x}")
+    } else {
+        format!("{x:e}")
+    }
+}
+
 /// `key = 0.000…1` as `key = 1e-…` when that is shorter and reads back as
 /// the same number; any other line as it is.
 fn shorten_float(line: &str) -> std::borrow::Cow<'_, str> {
@@ -184,6 +194,17 @@ pub(crate) fn check_groups(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn message_numbers_read_as_written_in_the_usual_range() {
+        assert_eq!(number(0.0), "0");
+        assert_eq!(number(10.0), "10");
+        assert_eq!(number(0.05), "0.05");
+        assert_eq!(number(-2.5), "-2.5");
+        assert_eq!(number(1e-10), "1e-10");
+        assert_eq!(number(2.5e7), "2.5e7");
+        assert_eq!(number(f64::INFINITY), "inf");
+    }
 
     #[test]
     fn default_is_valid() {
