@@ -4,6 +4,7 @@
 //! slag trial --contingency hard --seed 3
 //! slag experiment --trials 12 --contingency both --jobs 2 --out results/paper
 //! slag config > my.toml && slag trial --config my.toml
+//! slag config --config my.toml   # checked, printed in full
 //! slag trial --contingency hard --log hard.mcap --figure hard.svg
 //! ```
 
@@ -117,8 +118,14 @@ enum Command {
         #[arg(long)]
         no_push: bool,
     },
-    /// Print the default configuration as TOML, every key commented.
-    Config,
+    /// Print the default configuration as TOML, every key commented; with
+    /// --config, that file's configuration (checked, and merged over the
+    /// defaults), without running anything.
+    Config {
+        /// A TOML configuration to check and print in full.
+        #[arg(long)]
+        config: Option<PathBuf>,
+    },
 }
 
 /// A seed: a whole number from 0 to `u64::MAX`.
@@ -517,8 +524,8 @@ fn run(cli: Cli) -> Result<()> {
                 out.display()
             );
         }
-        Command::Config => {
-            let text = report::commented_toml(&TrialConfig::default())?;
+        Command::Config { config } => {
+            let text = report::commented_toml(&load(config.as_ref(), false)?)?;
             write!(std::io::stdout(), "{text}").context("cannot write to standard output")?;
         }
     }

@@ -105,6 +105,17 @@ fn config_errors_name_the_field_and_exit_non_zero() {
     ]);
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("missing.toml"));
+    // `slag config --config FILE` checks a file without running anything,
+    // and prints it merged over the defaults.
+    let out = slag(&["config", "--config", bad.to_str().unwrap()]);
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("bogus"));
+    let mine = dir.join("mine.toml");
+    std::fs::write(&mine, "[scenario.laser]\nnum_rays = 40\n").unwrap();
+    let out = slag(&["config", "--config", mine.to_str().unwrap()]);
+    assert!(out.status.success());
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(text.contains("num_rays = 40") && text.contains("[planner]"));
     // `slag config` prints a configuration that `--config` accepts.
     let printed = slag(&["config"]);
     assert!(printed.status.success());
