@@ -523,6 +523,20 @@ fn run(cli: Cli) -> Result<()> {
                 started.elapsed().as_secs_f64(),
                 out.display()
             );
+            // (The summary is of this run's seeds; say if the directory
+            // holds others, from an earlier, larger run.)
+            let kept = std::fs::read_dir(out.join("trials")).map_or(0, |d| {
+                d.filter_map(|e| e.ok())
+                    .filter(|e| e.path().extension().is_some_and(|x| x == "json"))
+                    .count()
+            });
+            if kept > all.len() {
+                say!(
+                    "note: {} also holds {} finished trials of other seeds or contingencies, not in this summary",
+                    out.display(),
+                    kept - all.len()
+                );
+            }
         }
         Command::Config { config } => {
             let text = report::commented_toml(&load(config.as_ref(), false)?)?;

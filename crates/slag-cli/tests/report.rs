@@ -351,6 +351,23 @@ fn an_experiment_draws_figure_3_and_keeps_its_lines_apart() {
         stdout.contains("4 trials (4 finished earlier, 0 run now)"),
         "{stdout}"
     );
+    // A run of fewer seeds summarises those, and says the others are there.
+    let fewer = slag(&[
+        "experiment",
+        "--trials",
+        "1",
+        "--contingency",
+        "easy",
+        "--config",
+        s(&config),
+        "--out",
+        s(&out_dir),
+    ]);
+    let stdout = String::from_utf8_lossy(&fewer.stdout);
+    assert!(
+        stdout.contains("also holds 3 finished trials of other seeds or contingencies"),
+        "{stdout}"
+    );
     // Its config.toml re-runs one of its trials: the same summary.
     let json = dir.join("hard-1.json");
     let rerun = slag(&[
