@@ -922,3 +922,43 @@ fn an_observer_can_interrupt_planning() {
     assert_eq!(interrupt.asked, asked_before + 1);
     assert_eq!(interrupt.plans.len(), 1);
 }
+
+/// `create_plan_until` with a stop that never fires is `create_plan`; one
+/// that fires at its `n`-th question abandons the plan there (`None`),
+/// having asked once per SQP iteration up to it.
+#[test]
+fn create_plan_until_abandons_the_plan_when_asked() {
+    with_first_plan(20, |planner, prior, plan| {
+        let samples = plan.samples.clone();
+        let mut asked = 0;
+        let same = planner
+            .create_plan_until(
+                prior,
+                samples.clone(),
+                None,
+                0.01,
+                0.5,
+                false,
+                20,
+                &mut || {
+                    asked += 1;
+                    false
+                },
+            )
+            .unwrap()
+            .unwrap();
+        assert_eq!(same.actions(), plan.actions());
+        let iterations: usize = plan.solves.iter().map(|s| s.sqp.history.len()).sum();
+        assert_eq!(asked, iterations);
+        assert!(iterations >= 2, "{iterations} iterations");
+        let mut asked = 0;
+        let stopped = planner
+            .create_plan_until(prior, samples, None, 0.01, 0.5, false, 20, &mut || {
+                asked += 1;
+                asked == 2
+            })
+            .unwrap();
+        assert!(stopped.is_none());
+        assert_eq!(asked, 2);
+    });
+}
