@@ -21,6 +21,20 @@ def _sigint():
     os.kill(os.getpid(), signal.SIGINT)
 
 
+def _time_to_ctrl_c(run):
+    """Runs `run` with a SIGINT 0.3 s in; the seconds until it raised
+    KeyboardInterrupt."""
+    timer = threading.Timer(0.3, _sigint)
+    started = time.monotonic()
+    timer.start()
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            run()
+    finally:
+        timer.cancel()
+    return time.monotonic() - started
+
+
 @pytest.fixture(autouse=True)
 def _python_handles_sigint():
     """Python's own SIGINT handler (raise KeyboardInterrupt), whatever the
@@ -36,15 +50,7 @@ def _python_handles_sigint():
 def test_ctrl_c_stops_a_trial():
     # Hard seed 8 runs ~460 filter updates; the signal comes long before
     # its end, and the trial stops within the plan and the update under way.
-    timer = threading.Timer(0.3, _sigint)
-    started = time.monotonic()
-    timer.start()
-    try:
-        with pytest.raises(KeyboardInterrupt):
-            slag.run_trial(seed=8, contingency="hard")
-    finally:
-        timer.cancel()
-    elapsed = time.monotonic() - started
+    elapsed = _time_to_ctrl_c(lambda: slag.run_trial(seed=8, contingency="hard"))
     # The time scale of this machine and build: the trial's first 40
     # updates (a tenth of it, plans included) run on their own.
     prefix = slag.run_trial(
@@ -98,21 +104,15 @@ def test_ctrl_c_stops_planning_with_a_rust_model():
         seed=7,
     )
     scale = time.monotonic() - started
-    timer = threading.Timer(0.3, _sigint)
-    started = time.monotonic()
-    timer.start()
-    try:
-        with pytest.raises(KeyboardInterrupt):
-            slag.run_controller(
-                slag.StepEdgeModel(),
-                histogram_prior(),
-                world,
-                settings={"planner": planner},
-                seed=7,
-            )
-    finally:
-        timer.cancel()
-    elapsed = time.monotonic() - started
+    elapsed = _time_to_ctrl_c(
+        lambda: slag.run_controller(
+            slag.StepEdgeModel(),
+            histogram_prior(),
+            world,
+            settings={"planner": planner},
+            seed=7,
+        )
+    )
     assert elapsed < 0.3 + scale, (elapsed, scale)
 
 
@@ -149,13 +149,5 @@ def test_ctrl_c_stops_a_plan_or_a_solve_with_a_rust_model(call):
     started = time.monotonic()
     run(max_iterations=5)
     scale = time.monotonic() - started
-    timer = threading.Timer(0.3, _sigint)
-    started = time.monotonic()
-    timer.start()
-    try:
-        with pytest.raises(KeyboardInterrupt):
-            run()
-    finally:
-        timer.cancel()
-    elapsed = time.monotonic() - started
+    elapsed = _time_to_ctrl_c(run)
     assert elapsed < 0.3 + scale, (elapsed, scale)
