@@ -15,6 +15,7 @@ use std::process::ExitCode;
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
+use slag_core::planner::Termination;
 use slag_sim::experiment::{ExperimentPlan, PUSHING_DISABLED, Progress, run_experiment, summarise};
 use slag_sim::report;
 use slag_sim::robot::FrontLine;
@@ -233,6 +234,16 @@ fn load(path: Option<&PathBuf>, no_push: bool) -> Result<TrialConfig> {
     Ok(config)
 }
 
+/// How a trial ended: its termination, and for a failure that ended
+/// `goal_reached` that only the belief reached it (`Θ ≥ ω` with the tip
+/// off the corner).
+fn termination_text(s: &TrialSummary) -> String {
+    match s.termination {
+        Termination::GoalReached if !s.success => "goal_reached in belief only".into(),
+        t => t.to_string(),
+    }
+}
+
 fn summary_line(s: &TrialSummary) -> String {
     // (The robot's models hold the target fixed: say when it was not.)
     let moved = if s.target_moved_m >= 0.005 || s.target_turned_rad.abs() >= 0.02 {
@@ -257,7 +268,7 @@ fn summary_line(s: &TrialSummary) -> String {
         s.filter_updates,
         s.replans,
         s.pushes,
-        s.termination,
+        termination_text(s),
         s.wall.total_s,
         s.wall.filtering_s,
         s.wall.planning_s,
