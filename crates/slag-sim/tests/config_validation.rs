@@ -302,6 +302,35 @@ fn tagged_tables_refuse_keys_of_other_variants_and_do_not_inherit_them() {
     );
 }
 
+/// The SQP's Hessian model is read in either case (it is written `"Auto"`,
+/// every other setting's values in snake case); another word is an error
+/// naming the values.
+#[test]
+fn the_hessian_setting_reads_in_either_case() {
+    use slag_core::nlp::HessianApproximation;
+    use slag_sim::trial::TrialConfig;
+    let read = |value: &str| {
+        TrialConfig::from_toml_str(&format!(
+            "[planner.controller.planner.sqp]\nhessian = \"{value}\"\n"
+        ))
+        .map(|c| c.planner.controller.planner.sqp.hessian)
+    };
+    assert_eq!(read("bfgs").unwrap(), HessianApproximation::Bfgs);
+    assert_eq!(read("Bfgs").unwrap(), HessianApproximation::Bfgs);
+    assert_eq!(read("auto").unwrap(), HessianApproximation::Auto);
+    // (Read as `Problem`, which the shooting transcription cannot give.)
+    let problem = read("problem")
+        .err()
+        .map(|e| e.to_string())
+        .unwrap_or_default();
+    assert!(problem.contains("gives no objective Hessian"), "{problem}");
+    let err = read("newton")
+        .err()
+        .map(|e| e.to_string())
+        .unwrap_or_default();
+    assert!(err.contains("newton") && err.contains("Bfgs"), "{err}");
+}
+
 /// `table.key` accepts exactly `[0, 1)`: 1, a negative, NaN and ∞ are
 /// errors naming the dotted field; 0, a tiny and a middle value are not.
 fn assert_half_open_fraction(table: &str, key: &str) {

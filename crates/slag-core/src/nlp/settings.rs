@@ -3,12 +3,16 @@
 use crate::error::{Error, Result};
 
 /// Which quadratic model of the objective (or Lagrangian) the QP subproblems use.
+///
+/// Written `"Auto"`, `"Problem"`, `"Bfgs"`; read also in snake case like
+/// every other setting (`"auto"`, `"problem"`, `"bfgs"`).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum HessianApproximation {
     /// [`Problem`](Self::Problem) if the problem's
     /// [`objective_hessian`](crate::nlp::NonlinearProgram::objective_hessian)
     /// returns `Some` at the starting point, [`Bfgs`](Self::Bfgs) otherwise.
     #[default]
+    #[serde(alias = "auto")]
     Auto,
     /// The problem's sparse objective Hessian (which the problem guarantees
     /// to be positive semi-definite), plus
@@ -16,11 +20,13 @@ pub enum HessianApproximation {
     /// curvature is not modelled: convergence on curved constraints is
     /// linear (Gauss–Newton-like), but the QP stays sparse, which suits
     /// large direct-transcription problems.
+    #[serde(alias = "problem")]
     Problem,
     /// A dense, damped (Powell) BFGS approximation of the Hessian of the
     /// Lagrangian, built from the QP multipliers. Superlinear convergence,
     /// but `O(n²)` memory and a dense QP: for problems of at most a few
     /// hundred variables.
+    #[serde(alias = "bfgs")]
     Bfgs,
 }
 
