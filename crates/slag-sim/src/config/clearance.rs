@@ -141,8 +141,15 @@ fn check_hull(
         Some(distance) => Err(SimError::invalid_config(
             field,
             format!(
-                "a box placed in this region can come within {distance:.4} m of the paddle or \
-                 laser at their start pose (geometry.start_clearance_m = {clearance})"
+                "a box placed in this region can {} the paddle or laser at their start pose \
+                 (geometry.start_clearance_m = {}; both contingencies' regions are checked, \
+                 whichever a run uses)",
+                if distance > 0.0 {
+                    format!("come within {} m of", super::number(distance))
+                } else {
+                    "overlap".to_string()
+                },
+                super::number(clearance)
             ),
         )),
         None => Err(SimError::invalid_config(
