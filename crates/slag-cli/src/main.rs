@@ -315,7 +315,7 @@ fn progress_bar(total: u64) -> ProgressBar {
 
 /// A plan's line: its hypothesis, cost, solve and how it ended.
 fn plan_line(p: &PlanRecord) -> String {
-    let h = &p.samples[0];
+    let h: &[f64] = p.samples.first().map_or(&[], Vec::as_slice);
     format!(
         "plan {:2} after update {:3}: hypothesis s={:+.3} dx={:+.3} dy={:+.3} dθ={:+.3}, J = {:.3}, SQP {:?} in {} iterations, {} after {} steps",
         p.index,
