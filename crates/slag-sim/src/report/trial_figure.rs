@@ -211,6 +211,9 @@ pub fn trial_figure_svg(config: &TrialConfig, result: &TrialResult) -> Result<St
         );
     }
     if let Some(tip) = path.last() {
+        // (On a white halo: the last push's marker, of the same colour, is
+        // often under it.)
+        svg.cross("final-tip-halo", px(tip), 4.6, &Style::stroke("white", 3.4));
         svg.cross("final-tip", px(tip), 4.0, &Style::stroke(HYPOTHESIS, 1.6));
     }
 
