@@ -273,19 +273,23 @@ fn an_experiment_draws_figure_3_and_keeps_its_lines_apart() {
     let dir = scratch("experiment");
     let config = short_config(&dir);
     let out_dir = dir.join("out");
-    let out = slag(&[
-        "experiment",
-        "--trials",
-        "2",
-        "--contingency",
-        "both",
-        "--jobs",
-        "2",
-        "--config",
-        s(&config),
-        "--out",
-        s(&out_dir),
-    ]);
+    // `slag experiment --trials N --contingency C --config … --out …`.
+    let experiment = |trials: &str, contingency: &str| {
+        slag(&[
+            "experiment",
+            "--trials",
+            trials,
+            "--contingency",
+            contingency,
+            "--jobs",
+            "2",
+            "--config",
+            s(&config),
+            "--out",
+            s(&out_dir),
+        ])
+    };
+    let out = experiment("2", "both");
     assert!(
         out.status.success(),
         "{}",
@@ -335,34 +339,14 @@ fn an_experiment_draws_figure_3_and_keeps_its_lines_apart() {
         "{stdout}"
     );
     // Run again, it finds every trial finished, and says so.
-    let again = slag(&[
-        "experiment",
-        "--trials",
-        "2",
-        "--contingency",
-        "both",
-        "--config",
-        s(&config),
-        "--out",
-        s(&out_dir),
-    ]);
+    let again = experiment("2", "both");
     let stdout = String::from_utf8_lossy(&again.stdout);
     assert!(
         stdout.contains("4 trials (4 finished earlier, 0 run now)"),
         "{stdout}"
     );
     // A run of fewer seeds summarises those, and says the others are there.
-    let fewer = slag(&[
-        "experiment",
-        "--trials",
-        "1",
-        "--contingency",
-        "easy",
-        "--config",
-        s(&config),
-        "--out",
-        s(&out_dir),
-    ]);
+    let fewer = experiment("1", "easy");
     let stdout = String::from_utf8_lossy(&fewer.stdout);
     assert!(
         stdout.contains("also holds 3 finished trials of other seeds or contingencies"),
