@@ -77,7 +77,9 @@ enum Command {
         /// Forbid the planner to push (the ablation of the hard case).
         #[arg(long)]
         no_push: bool,
-        /// Also write the whole trial result (trace, plans) as JSON here.
+        /// Also write the whole trial result (trace, plans) as JSON here
+        /// (`-`: to standard output, the other lines then going to standard
+        /// error).
         #[arg(long)]
         json: Option<PathBuf>,
         /// Also write an MCAP log of the trial here, for Foxglove: true and
@@ -345,14 +347,22 @@ struct Printer<'a> {
     printed: usize,
     /// The first line that could not be written.
     error: Option<anyhow::Error>,
+    /// Whether the lines go to standard error (standard output holds JSON).
+    to_stderr: bool,
 }
 
 impl Printer<'_> {
     fn print(&mut self, line: &str) {
-        if self.error.is_none()
-            && let Err(e) = writeln!(std::io::stdout(), "{line}")
-        {
-            self.error = Some(anyhow::Error::from(e).context("cannot write to standard output"));
+        if self.error.is_some() {
+            return;
+        }
+        let written = if self.to_stderr {
+            writeln!(std::io::stderr(), "{line}").context("cannot write to standard error")
+        } else {
+            writeln!(std::io::stdout(), "{line}").context("cannot write to standard output")
+        };
+        if let Err(e) = written {
+            self.error = Some(e);
         }
     }
 }
@@ -419,10 +429,19 @@ fn run(cli: Cli) -> Result<()> {
             figure,
         } => {
             let config = load(config.as_ref(), no_push)?;
+            // `--json -`: the JSON alone on standard output.
+            let json_to_stdout = json.as_deref() == Some(Path::new("-"));
+            let tell = |line: &str| -> Result<()> {
+                if json_to_stdout {
+                    writeln!(std::io::stderr(), "{line}").context("cannot write to standard error")
+                } else {
+                    writeln!(std::io::stdout(), "{line}").context("cannot write to standard output")
+                }
+            };
             // Output paths are checked before the trial runs, not after.
             let figure_png = figure.as_deref().map(figure_is_png).transpose()?;
             check_outputs(&[
-                ("--json", json.as_ref()),
+                ("--json", json.as_ref().filter(|_| !json_to_stdout)),
                 ("--log", log.as_ref()),
                 ("--figure", figure.as_ref()),
             ])?;
@@ -434,6 +453,7 @@ fn run(cli: Cli) -> Result<()> {
                 update: 0,
                 printed: 0,
                 error: None,
+                to_stderr: json_to_stdout,
             };
             let result = run_trial_observed(&config, contingency.into(), seed, &mut printer)?;
             if let Some(e) = printer.error.take() {
@@ -441,32 +461,38 @@ fn run(cli: Cli) -> Result<()> {
             }
             // (Plans the trial ended inside were not streamed.)
             for p in result.plans.iter().skip(printer.printed) {
-                say!("{}", plan_line(p));
+                tell(&plan_line(p))?;
             }
-            say!("{}", summary_line(&result.summary));
+            tell(&summary_line(&result.summary))?;
             // Every output is attempted; the failures are reported together.
             let mut failures: Vec<anyhow::Error> = Vec::new();
             if let Some(path) = &json {
                 let written = serde_json::to_string(&result)
                     .map_err(anyhow::Error::from)
                     .and_then(|text| {
-                        std::fs::write(path, text)
-                            .with_context(|| format!("cannot write {}", path.display()))
+                        if json_to_stdout {
+                            writeln!(std::io::stdout(), "{text}")
+                                .context("cannot write to standard output")
+                        } else {
+                            std::fs::write(path, text)
+                                .with_context(|| format!("cannot write {}", path.display()))
+                        }
                     });
                 match written {
-                    Ok(()) => say!("json: {}", path.display()),
+                    Ok(()) if json_to_stdout => {}
+                    Ok(()) => tell(&format!("json: {}", path.display()))?,
                     Err(e) => failures.push(e),
                 }
             }
             if let (Some(path), Some(live)) = (&log, printer.log) {
                 match live.finish(&result.summary) {
-                    Ok(()) => say!("log: {}", path.display()),
+                    Ok(()) => tell(&format!("log: {}", path.display()))?,
                     Err(e) => failures.push(e.into()),
                 }
             }
             if let (Some(path), Some(png)) = (&figure, figure_png) {
                 match write_trial_figure(&config, &result, path, png) {
-                    Ok(()) => say!("figure: {}", path.display()),
+                    Ok(()) => tell(&format!("figure: {}", path.display()))?,
                     Err(e) => failures.push(e),
                 }
             }

@@ -84,6 +84,33 @@ fn a_logged_trial_reads_back_with_its_channels_and_counts() {
         String::from_utf8_lossy(&out.stderr)
     );
     let result: Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    // Each plan's line and the summary on standard output, as the plans
+    // ended; with `--json -` the JSON alone there, and the lines on
+    // standard error.
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let plan_lines = stdout.lines().filter(|l| l.starts_with("plan ")).count();
+    assert_eq!(
+        plan_lines,
+        result["plans"].as_array().unwrap().len(),
+        "{stdout}"
+    );
+    let piped = slag(&[
+        "trial",
+        "--contingency",
+        "hard",
+        "--seed",
+        "1",
+        "--config",
+        s(&config),
+        "--json",
+        "-",
+    ]);
+    assert!(piped.status.success());
+    let streamed: Value = serde_json::from_slice(&piped.stdout).unwrap();
+    assert_eq!(streamed["trace"], result["trace"]);
+    let stderr = String::from_utf8_lossy(&piped.stderr);
+    assert!(stderr.contains("hard seed 1: final error"), "{stderr}");
+    assert!(!Path::new("-").exists(), "a file named -");
     let trace = result["trace"].as_array().unwrap();
     let plans = result["plans"].as_array().unwrap();
     let (n, p) = (trace.len(), plans.len());
