@@ -12,7 +12,8 @@
 //!   with the paper's claims checked against the trials ([`paper_claims`]);
 //! * `config.json`: the configuration (see [`config_record`]), which a
 //!   re-run must match; `config.toml`: the same as a TOML configuration,
-//!   to re-run one trial (`slag trial --config DIR/config.toml --seed S`).
+//!   to re-run one trial (`slag trial --config DIR/config.toml
+//!   --contingency C --seed S`).
 //!
 //! Results are independent of the number of worker threads: each trial is
 //! a pure function of its configuration and seed, and the summary orders
@@ -274,7 +275,7 @@ pub fn run_experiment(
     write_json_atomic(&config_path, &record)?;
     // The same configuration as `--config` (and `Config.from_toml`) read
     // it, to re-run one of the trials: `slag trial --config DIR/config.toml
-    // --seed S`.
+    // --contingency C --seed S`.
     let toml_path = plan.out.join("config.toml");
     let toml = plan.config.to_toml_string()?;
     std::fs::write(&toml_path, toml).map_err(|e| SimError::Io {
