@@ -356,14 +356,18 @@ impl Printer<'_> {
         if self.error.is_some() {
             return;
         }
-        let written = if self.to_stderr {
-            writeln!(std::io::stderr(), "{line}").context("cannot write to standard error")
-        } else {
-            writeln!(std::io::stdout(), "{line}").context("cannot write to standard output")
-        };
-        if let Err(e) = written {
+        if let Err(e) = write_line(self.to_stderr, line) {
             self.error = Some(e);
         }
+    }
+}
+
+/// Writes `line` to standard error (`to_stderr`) or standard output.
+fn write_line(to_stderr: bool, line: &str) -> Result<()> {
+    if to_stderr {
+        writeln!(std::io::stderr(), "{line}").context("cannot write to standard error")
+    } else {
+        writeln!(std::io::stdout(), "{line}").context("cannot write to standard output")
     }
 }
 
@@ -431,13 +435,7 @@ fn run(cli: Cli) -> Result<()> {
             let config = load(config.as_ref(), no_push)?;
             // `--json -`: the JSON alone on standard output.
             let json_to_stdout = json.as_deref() == Some(Path::new("-"));
-            let tell = |line: &str| -> Result<()> {
-                if json_to_stdout {
-                    writeln!(std::io::stderr(), "{line}").context("cannot write to standard error")
-                } else {
-                    writeln!(std::io::stdout(), "{line}").context("cannot write to standard output")
-                }
-            };
+            let tell = |line: &str| write_line(json_to_stdout, line);
             // Output paths are checked before the trial runs, not after.
             let figure_png = figure.as_deref().map(figure_is_png).transpose()?;
             check_outputs(&[

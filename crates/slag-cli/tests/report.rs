@@ -63,21 +63,21 @@ fn a_logged_trial_reads_back_with_its_channels_and_counts() {
         dir.join("trial.mcap"),
         dir.join("trial.svg"),
     );
-    let out = slag(&[
-        "trial",
-        "--contingency",
-        "hard",
-        "--seed",
-        "1",
-        "--config",
-        s(&config),
-        "--json",
-        s(&json),
-        "--log",
-        s(&log),
-        "--figure",
-        s(&figure),
-    ]);
+    // `slag trial --contingency hard --seed 1 --config … OUTPUTS`.
+    let trial = |outputs: &[&str]| {
+        let mut args = vec![
+            "trial",
+            "--contingency",
+            "hard",
+            "--seed",
+            "1",
+            "--config",
+            s(&config),
+        ];
+        args.extend(outputs);
+        slag(&args)
+    };
+    let out = trial(&["--json", s(&json), "--log", s(&log), "--figure", s(&figure)]);
     assert!(
         out.status.success(),
         "{}",
@@ -94,17 +94,7 @@ fn a_logged_trial_reads_back_with_its_channels_and_counts() {
         result["plans"].as_array().unwrap().len(),
         "{stdout}"
     );
-    let piped = slag(&[
-        "trial",
-        "--contingency",
-        "hard",
-        "--seed",
-        "1",
-        "--config",
-        s(&config),
-        "--json",
-        "-",
-    ]);
+    let piped = trial(&["--json", "-"]);
     assert!(piped.status.success());
     let streamed: Value = serde_json::from_slice(&piped.stdout).unwrap();
     assert_eq!(streamed["trace"], result["trace"]);

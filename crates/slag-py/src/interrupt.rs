@@ -21,8 +21,18 @@ use crate::errors::{PyResultOf, guarded};
 /// `KeyboardInterrupt`), if any: for work that runs on the calling (main)
 /// thread with the GIL released and can ask between steps (the planner's
 /// SQP iterations). Takes the GIL for the check.
-pub fn pending_signal() -> Option<PyErr> {
+fn pending_signal() -> Option<PyErr> {
     Python::attach(|py| py.check_signals().err())
+}
+
+/// Whether to stop: `slot` holds an exception already, or a pending signal
+/// raises one now (kept in `slot`; checked on the calling thread, which
+/// must be the main one for Python to run its handlers).
+pub fn keep_signal(slot: &mut Option<PyErr>) -> bool {
+    if slot.is_none() {
+        *slot = pending_signal();
+    }
+    slot.is_some()
 }
 
 /// How often the waiting thread checks for signals.

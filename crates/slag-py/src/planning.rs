@@ -26,7 +26,7 @@ use crate::convert::{
     vector,
 };
 use crate::errors::{ConfigError, DimensionError, PyResultOf, SlagError, without_gil};
-use crate::interrupt::pending_signal;
+use crate::interrupt::keep_signal;
 use crate::models::{AnyModel, PyWorld};
 use crate::nlp::status_name;
 
@@ -232,8 +232,7 @@ pub fn solve_dirtran<'py>(
         };
         let mut signal = None;
         let solution = solve_dirtran_observed(&request, &initial, &mut |_| {
-            signal = signal.take().or_else(pending_signal);
-            if signal.is_some() {
+            if keep_signal(&mut signal) {
                 ControlFlow::Break(())
             } else {
                 ControlFlow::Continue(())
@@ -316,10 +315,7 @@ where
             omega,
             true,
             horizon,
-            &mut || {
-                signal = signal.take().or_else(pending_signal);
-                signal.is_some()
-            },
+            &mut || keep_signal(&mut signal),
         )?;
         match (plan, signal) {
             (_, Some(error)) => Err(error.into()),
@@ -519,13 +515,9 @@ impl<B: Belief + crate::beliefs::ToPython> Observer<B> for Recorder {
     /// raises `KeyboardInterrupt` (a Python model's or world's callbacks
     /// see the signal themselves; a Rust model's planning has none).
     fn interrupt_requested(&mut self) -> bool {
-        if self.error.is_none()
-            && let Some(error) = pending_signal()
-        {
-            self.error = Some(error);
-            self.stop = true;
-        }
-        self.error.is_some()
+        let stop = keep_signal(&mut self.error);
+        self.stop |= stop;
+        stop
     }
     fn on_plan_end(&mut self, index: usize, end: PlanEnd, steps: usize) {
         if let Some(p) = self.plans.get_mut(index) {
